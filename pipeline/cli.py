@@ -1,0 +1,50 @@
+"""`python -m pipeline <command>`: one subcommand per stage.
+
+Each stage module exposes ``add_arguments(parser)`` and ``run(args) -> int``; it is imported
+only when its command runs, so that ``python -m pipeline train`` never loads PyBullet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from pipeline.errors import PipelineError
+
+# command -> (module, one-line help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "babble": ("pipeline.capture.babble", "motor babbling in PyBullet, recorded to MCAP"),
+    "summary": ("pipeline.capture.summary", "print a summary of an MCAP recording"),
+    "prepare": ("pipeline.dataset.prepare", "turn an authors' .mat file into train/test parquet"),
+    "train": ("pipeline.training.train", "train a model on a training parquet"),
+    "evaluate": ("pipeline.evaluation.evaluate", "score trained models on a test parquet"),
+    "reconstruct": ("pipeline.evaluation.reconstruct", "reconstruct N x 28 rows with a checkpoint"),
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    parser = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="command")
+    for name, (_, help_text) in COMMANDS.items():
+        sub.add_parser(name, help=help_text, add_help=False)
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in COMMANDS:
+        parser.print_help() if not argv or argv[0] in ("-h", "--help") else parser.parse_args(argv)
+        return 0 if not argv or argv[0] in ("-h", "--help") else 2
+
+    name = argv[0]
+    module = importlib.import_module(COMMANDS[name][0])
+    stage = argparse.ArgumentParser(prog=f"python -m pipeline {name}", description=COMMANDS[name][1])
+    module.add_arguments(stage)
+    args = stage.parse_args(argv[1:])
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        return int(module.run(args) or 0)
+    except PipelineError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
