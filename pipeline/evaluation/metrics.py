@@ -1,0 +1,65 @@
+"""The paper's error unit and its 13 scores.
+
+MSE% = mean((prediction - truth)^2) / 4 * 100 on the [-1, 1] scale (4 is the squared range).
+Per modality it is taken over all of the modality's columns (t and t-1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline import layout
+
+PAPER_CASES = ("complete", "previous_only", "imitation", "vision_only")
+
+
+@dataclass(frozen=True)
+class Score:
+    name: str  # key in metrics.json
+    case: str  # which named mask builds the input
+    on: tuple[str, ...]  # blocks or modalities scored
+    paper: float  # the paper's median, MSE%
+    label: str  # how the table names it
+
+
+def _table2(case: str, tag: str, paper: dict[str, float]) -> list[Score]:
+    return [Score(f"{tag}.{m}", case, (m,), paper[m], f"{m} ({tag})") for m in layout.MODALITIES]
+
+
+# Table 2 (complete and vision-only input) and the three cases of Table 4.
+SCORES: tuple[Score, ...] = tuple(
+    _table2("complete", "reconstruction_complete", {"q": 0.46, "v": 0.05, "p": 2.35, "s": 3.35, "u": 1.29})
+    + _table2("vision_only", "reconstruction_partial", {"q": 1.39, "v": 0.05, "p": 9.42, "s": 3.95, "u": 2.32})
+    + [
+        Score("forward_model", "previous_only", ("q_t", "v_t", "p_t", "s_t"), 1.13, "forward model"),
+        Score("inverse_model", "vision_only", ("u_t",), 2.31, "inverse model"),
+        Score("imitation", "imitation", ("q_t", "v_t", "p_t", "s_t"), 1.52, "imitation"),
+    ]
+)
+
+
+def mse_percent(pred: np.ndarray, truth: np.ndarray, columns=None) -> float:
+    """MSE% over the given columns (all if None)."""
+    pred, truth = np.asarray(pred, dtype=np.float64), np.asarray(truth, dtype=np.float64)
+    if columns is not None:
+        pred, truth = pred[:, columns], truth[:, columns]
+    return float(np.mean((pred - truth) ** 2) / 4.0 * 100.0)
+
+
+def score_all(predict, truth: np.ndarray, cases: dict[str, np.ndarray]) -> dict[str, float]:
+    """The 13 scores. ``predict(masked_rows) -> mean rows``; ``cases`` maps the paper's case
+    names to boolean masks over the 28 columns; ``truth`` holds complete rows."""
+    missing = [c for c in PAPER_CASES if c not in cases]
+    if missing:
+        raise KeyError(f"cases {missing} are needed to score the paper's tables")
+    preds = {c: predict(layout.apply_mask(truth, cases[c])) for c in {s.case for s in SCORES}}
+    return {s.name: mse_percent(preds[s.case], truth, layout.columns_of(s.on)) for s in SCORES}
+
+
+def summarise(values) -> dict[str, float]:
+    """Median and quartiles over seeds (numpy's linear interpolation)."""
+    v = np.asarray(list(values), dtype=np.float64)
+    q1, med, q3 = np.percentile(v, [25, 50, 75])
+    return {"median": float(med), "q1": float(q1), "q3": float(q3), "n": int(v.size)}

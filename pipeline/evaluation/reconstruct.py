@@ -1,0 +1,104 @@
+"""`reconstruct`: N x 28 rows in the layout (-2 = missing) -> mean and log-variance, from the
+latent's mean (no sampling). Input: .npy, .csv, .parquet or .mat; output: .npz."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from pipeline import layout
+from pipeline.dataset.matfile import check_rows, load_mat
+from pipeline.errors import DataError
+from pipeline.io import atomic_path
+from pipeline.models import load_checkpoint
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--checkpoint", required=True)
+    parser.add_argument("--input", required=True, help=".npy, .csv, .parquet or .mat with N x 28 rows")
+    parser.add_argument("--output", required=True, help="the .npz to write (mean, log_var)")
+
+
+def load_rows(path) -> np.ndarray:
+    """N x 28 float32 rows from any supported file, checked like the authors' format."""
+    path = Path(path)
+    if not path.exists():
+        raise DataError(path, "no such file")
+    ext = path.suffix.lower()
+    if ext == ".mat":
+        mat = load_mat(path, complete=False)
+        return mat.inputs if mat.paired else mat.targets
+    if ext == ".npy":
+        try:
+            x = np.load(path, allow_pickle=False)
+        except Exception as exc:
+            raise DataError(path, f"not a readable .npy file ({exc})") from None
+    elif ext == ".csv":
+        x = _read_csv(path)
+    elif ext == ".parquet":
+        x = _read_parquet(path)
+    else:
+        raise DataError(path, f"unsupported extension '{ext}'; expected .npy, .csv, .parquet or .mat")
+    if x.ndim != 2 or x.shape[1] != layout.DIM or len(x) == 0:
+        raise DataError(path, f"shape {x.shape}; expected N x {layout.DIM} rows in the layout")
+    if not np.issubdtype(x.dtype, np.number):
+        raise DataError(path, f"dtype {x.dtype} is not numeric")
+    x = x.astype(np.float64)
+    check_rows(path, x, allow_missing=True)
+    return x.astype(np.float32)
+
+
+def _read_csv(path: Path) -> np.ndarray:
+    import pandas as pd
+
+    first = path.read_text().splitlines()[:1]
+    has_header = bool(first) and any(c.strip() in layout.CHANNELS for c in first[0].split(","))
+    try:
+        df = pd.read_csv(path, header=0 if has_header else None)
+    except Exception as exc:
+        raise DataError(path, f"not a readable CSV file ({exc})") from None
+    if has_header:
+        missing = [c for c in layout.CHANNELS if c not in df.columns]
+        if missing:
+            raise DataError(path, f"missing column '{missing[0]}'", column=missing[0])
+        df = df[list(layout.CHANNELS)]
+    try:
+        return df.to_numpy(dtype=np.float64)
+    except ValueError as exc:
+        raise DataError(path, f"non-numeric value ({exc})") from None
+
+
+def _read_parquet(path: Path) -> np.ndarray:
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+    except Exception as exc:
+        raise DataError(path, f"not a readable parquet file ({exc})") from None
+    missing = [c for c in layout.CHANNELS if c not in table.column_names]
+    if missing:
+        raise DataError(path, f"missing column '{missing[0]}' (columns must be the layout's channel names)",
+                        column=missing[0])
+    return table.select(list(layout.CHANNELS)).to_pandas().to_numpy(dtype=np.float64)
+
+
+def reconstruct(model, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    with torch.no_grad():
+        out = model(torch.as_tensor(rows))
+    return out.mean.numpy(), out.log_var.numpy()
+
+
+def run(args) -> int:
+    rows = load_rows(args.input)
+    model, _ = load_checkpoint(args.checkpoint)
+    mean, log_var = reconstruct(model, rows)
+    out = Path(args.output)
+    if out.suffix != ".npz":
+        raise DataError(out, "the output must end in .npz")
+    with atomic_path(out) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez(f, mean=mean.astype(np.float32), log_var=log_var.astype(np.float32))
+    print(f"wrote {out}: mean and log_var, {len(rows)} x {layout.DIM}")
+    return 0

@@ -1,0 +1,227 @@
+"""params.yaml: loaded once, validated, and turned into frozen configs.
+
+A wrong key or value is a ParamError that names it (``train.lr: expected a number > 0``).
+Sections: ``cases`` (the named masks), ``model``, ``train``, ``evaluate`` and, for the study,
+``data``. Other sections (``babble`` ...) belong to their own stages and are passed through.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from pipeline import layout
+from pipeline.errors import ParamError
+
+_SOURCE = "params.yaml"
+
+
+def load_yaml(path) -> dict:
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ParamError("(file)", f"{path} does not exist", str(path)) from None
+    except yaml.YAMLError as exc:
+        raise ParamError("(file)", f"not valid YAML: {exc}", str(path)) from None
+    if not isinstance(data, dict):
+        raise ParamError("(file)", "expected a mapping of sections at the top level", str(path))
+    return data
+
+
+def from_dict(cls, data, prefix: str, source: str = _SOURCE):
+    """Build dataclass ``cls`` from ``data``, rejecting unknown keys and wrong types."""
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ParamError(prefix, f"expected a mapping, got {type(data).__name__}", source)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ParamError(f"{prefix}.{unknown[0]}", f"unknown key; expected one of {sorted(fields)}", source)
+    hints = typing.get_type_hints(cls)
+    values = {}
+    for name, f in fields.items():
+        key = f"{prefix}.{name}"
+        if name not in data:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                raise ParamError(key, "missing", source)
+            continue
+        values[name] = _coerce(hints[name], data[name], key, source)
+    try:
+        return cls(**values)
+    except ParamError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ParamError(prefix, str(exc), source) from None
+
+
+def _coerce(hint, value, key, source):
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin is typing.Union or str(origin) == "<class 'types.UnionType'>":
+        if value is None and type(None) in args:
+            return None
+        hint = next(a for a in args if a is not type(None))
+        origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if dataclasses.is_dataclass(hint):
+        return from_dict(hint, value, key, source)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ParamError(key, f"expected true or false, got {value!r}", source)
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ParamError(key, f"expected an integer, got {value!r}", source)
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParamError(key, f"expected a number, got {value!r}", source)
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ParamError(key, f"expected a string, got {value!r}", source)
+        return value
+    if origin in (list, tuple) or hint in (list, tuple):
+        if not isinstance(value, (list, tuple)):
+            raise ParamError(key, f"expected a list, got {value!r}", source)
+        inner = args[0] if args else typing.Any
+        return tuple(_coerce(inner, v, f"{key}[{i}]", source) if inner is not typing.Any else v
+                     for i, v in enumerate(value))
+    if origin is dict or hint is dict:
+        if not isinstance(value, dict):
+            raise ParamError(key, f"expected a mapping, got {value!r}", source)
+        return dict(value)
+    return value
+
+
+def require(cond: bool, key: str, problem: str, source: str = _SOURCE) -> None:
+    if not cond:
+        raise ParamError(key, problem, source)
+
+
+# --- sections ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Case:
+    present: tuple[str, ...]  # block names, e.g. [q_prev, v_t, v_prev]
+    train: bool = True  # part of the training augmentation
+
+    @property
+    def mask(self) -> np.ndarray:
+        return layout.mask_of(self.present)
+
+
+@dataclass(frozen=True)
+class KLWeight:
+    # constant: the weight is `start` throughout (the paper: 0).
+    # linear: from `start` to `end` over the first `epochs` epochs, then `end` (the authors'
+    # code: 1 -> 0 over 1000 epochs).
+    schedule: str = "constant"
+    start: float = 0.0
+    end: float = 0.0
+    epochs: int = 0
+
+    def at(self, epoch: int) -> float:
+        if self.schedule == "constant" or self.epochs <= 0:
+            return self.start if self.schedule == "constant" else self.end
+        frac = min(epoch / self.epochs, 1.0)
+        return self.start + (self.end - self.start) * frac
+
+
+@dataclass(frozen=True)
+class Train:
+    seeds: tuple[int, ...] = (0,)
+    jobs: int = 1  # seeds trained at once, one process each
+    epochs: int = 500
+    batch_size: int = 256
+    lr: float = 2e-3
+    lr_schedule: str = "cosine"  # cosine decay to 0 over the epochs, or constant
+    nll_beta: float = 1.0  # 0: the paper's plain Gaussian NLL; see models/losses.py
+    kl: KLWeight = field(default_factory=KLWeight)
+    eval_every: int = 50  # epochs between held-out scores in dvclive
+    threads: int = 1  # torch threads per process
+
+
+@dataclass(frozen=True)
+class Evaluate:
+    window: tuple[int, ...] = (100, 1100)  # rows scored on a sequential test file: [start, stop)
+
+
+@dataclass(frozen=True)
+class Data:
+    train_mat: str
+    test_mat: str | None = None
+    holdout: float = 0.2  # share of distinct samples held out when there is no test_mat
+    split_seed: int = 0
+
+
+@dataclass(frozen=True)
+class Params:
+    cases: dict  # name -> Case
+    model: dict  # name + the model's config
+    train: Train
+    evaluate: Evaluate
+    data: Data | None
+    raw: dict  # the whole file, for logging and checkpoints
+    source: str
+
+    @property
+    def case_masks(self) -> dict[str, np.ndarray]:
+        return {name: c.mask for name, c in self.cases.items()}
+
+    @property
+    def train_cases(self) -> list[str]:
+        return [name for name, c in self.cases.items() if c.train]
+
+
+def parse_cases(raw, source: str) -> dict[str, Case]:
+    require(isinstance(raw, dict) and raw, "cases", "expected a mapping of case names to masks", source)
+    cases = {}
+    for name, spec in raw.items():
+        case = from_dict(Case, spec, f"cases.{name}", source)
+        for i, block in enumerate(case.present):
+            require(block in layout.BLOCKS, f"cases.{name}.present[{i}]",
+                    f"unknown block '{block}'; expected one of {list(layout.BLOCKS)}", source)
+        require(len(case.present) > 0, f"cases.{name}.present", "a case needs at least one present block", source)
+        cases[name] = case
+    require(any(c.train for c in cases.values()), "cases", "no case has train: true", source)
+    return cases
+
+
+def load(path) -> Params:
+    path = str(path)
+    raw = load_yaml(path)
+    cases = parse_cases(raw.get("cases"), path)
+    model = raw.get("model") or {}
+    require(isinstance(model, dict), "model", "expected a mapping", path)
+    from pipeline.models import check_model_params  # the registry validates its own section
+
+    check_model_params(model, path)
+    train = from_dict(Train, raw.get("train"), "train", path)
+    t = train
+    require(t.epochs > 0, "train.epochs", "expected an integer > 0", path)
+    require(t.batch_size > 0, "train.batch_size", "expected an integer > 0", path)
+    require(t.lr > 0, "train.lr", "expected a number > 0", path)
+    require(t.lr_schedule in ("cosine", "constant"), "train.lr_schedule", "expected 'cosine' or 'constant'", path)
+    require(0 <= t.nll_beta <= 1, "train.nll_beta", "expected a number in [0, 1]", path)
+    require(len(t.seeds) > 0, "train.seeds", "expected a non-empty list of integers", path)
+    require(len(set(t.seeds)) == len(t.seeds), "train.seeds", "seeds must be distinct", path)
+    require(t.jobs >= 1, "train.jobs", "expected an integer >= 1", path)
+    require(t.threads >= 1, "train.threads", "expected an integer >= 1", path)
+    require(t.eval_every >= 1, "train.eval_every", "expected an integer >= 1", path)
+    require(t.kl.schedule in ("constant", "linear"), "train.kl.schedule", "expected 'constant' or 'linear'", path)
+    require(t.kl.start >= 0 and t.kl.end >= 0, "train.kl", "weights must be >= 0", path)
+    ev = from_dict(Evaluate, raw.get("evaluate"), "evaluate", path)
+    require(len(ev.window) == 2 and 0 <= ev.window[0] < ev.window[1], "evaluate.window",
+            "expected [start, stop] with 0 <= start < stop", path)
+    data = None
+    if "data" in raw:
+        data = from_dict(Data, raw["data"], "data", path)
+        require(0 < data.holdout < 1, "data.holdout", "expected a number in (0, 1)", path)
+    return Params(cases, model, train, ev, data, raw, path)

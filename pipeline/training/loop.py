@@ -1,0 +1,75 @@
+"""The plain training loop: Adam on shuffled mini-batches of the augmented set, for a fixed
+number of epochs (deterministic for a seed), the learning rate decayed on a cosine."""
+
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+import torch
+
+from pipeline.models.losses import mvae_loss
+from pipeline.params import Train
+
+
+def seed_everything(seed: int) -> torch.Generator:
+    torch.manual_seed(seed)
+    np.random.seed(seed % 2**32)
+    return torch.Generator().manual_seed(seed)
+
+
+def lr_at(cfg: Train, epoch: float) -> float:
+    if cfg.lr_schedule == "constant":
+        return cfg.lr
+    return cfg.lr * 0.5 * (1 + math.cos(math.pi * min(epoch / cfg.epochs, 1.0)))
+
+
+def predictor(model: torch.nn.Module) -> Callable[[np.ndarray], np.ndarray]:
+    """Masked rows (numpy) -> predicted mean rows, from the latent mean (no sampling)."""
+
+    def predict(x: np.ndarray) -> np.ndarray:
+        was = model.training
+        model.eval()
+        with torch.no_grad():
+            out = model(torch.as_tensor(np.asarray(x, dtype=np.float32))).mean.numpy()
+        model.train(was)
+        return out
+
+    return predict
+
+
+def fit(model: torch.nn.Module, inputs: np.ndarray, targets: np.ndarray, cfg: Train, seed: int,
+        on_epoch: Callable[[int, dict], bool | None] | None = None) -> dict:
+    """Train ``model`` in place. ``on_epoch(epoch, logs)`` runs after every epoch; returning
+    True stops early. Returns the last epoch's logs."""
+    gen = seed_everything(seed)
+    torch.set_num_threads(cfg.threads)
+    x = torch.as_tensor(np.asarray(inputs, dtype=np.float32))
+    y = torch.as_tensor(np.asarray(targets, dtype=np.float32))
+    n, bs = len(x), min(cfg.batch_size, len(x))
+    steps = max(n // bs, 1)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    model.train()
+    logs: dict = {}
+    for epoch in range(cfg.epochs):
+        kl_weight = cfg.kl.at(epoch)
+        perm = torch.randperm(n, generator=gen)
+        total = 0.0
+        for i in range(steps):
+            for g in opt.param_groups:
+                g["lr"] = lr_at(cfg, epoch + i / steps)
+            idx = perm[i * bs:(i + 1) * bs]
+            loss, parts = mvae_loss(model(x[idx]), y[idx], kl_weight, cfg.nll_beta)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            total += loss.item()
+        logs = {"loss": total / steps, "kl_weight": kl_weight, "lr": opt.param_groups[0]["lr"],
+                **{k: float(v) for k, v in parts.items()}}
+        if not math.isfinite(logs["loss"]):
+            raise FloatingPointError(f"training diverged at epoch {epoch} (loss {logs['loss']})")
+        if on_epoch is not None and on_epoch(epoch, logs):
+            break
+    model.eval()
+    return logs

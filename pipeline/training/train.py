@@ -1,0 +1,108 @@
+"""`train`: fit the model of params.yaml on a training table, once per seed.
+
+Seeds run in parallel processes (``train.jobs``), one torch thread each: a model this small
+gains nothing from intra-op threads, so the cores are better spent on seeds. Each seed writes
+``<out-dir>/seed_<n>.pt`` and a dvclive log under ``<live-dir>/seed_<n>``.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import params as P
+from pipeline.dataset import tables
+from pipeline.evaluation.metrics import score_all
+from pipeline.models import build_model, save_checkpoint
+from pipeline.training.loop import fit, predictor
+
+log = logging.getLogger(__name__)
+_progress = None  # shared epoch counter, set in each worker
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--params", default="params.yaml")
+    parser.add_argument("--train", default="data/train.parquet", help="augmented training table")
+    parser.add_argument("--test", default="data/test.parquet", help="complete held-out table, scored every eval_every epochs")
+    parser.add_argument("--out-dir", default="models")
+    parser.add_argument("--live-dir", default="dvclive")
+    parser.add_argument("--seed", type=int, action="append", help="train only these seeds (default: train.seeds)")
+
+
+def _init_worker(counter) -> None:
+    global _progress
+    _progress = counter
+
+
+def train_one(seed: int, params_path: str, train_path: str, test_path: str, out_dir: str, live_dir: str) -> dict:
+    from dvclive import Live
+
+    prm = P.load(params_path)
+    inputs, targets, _, _ = tables.read_augmented(train_path)
+    test, _, _ = tables.read_complete(test_path)
+    masks = prm.case_masks
+    model = build_model(prm.model, prm.source)
+    t0 = time.perf_counter()
+    with Live(dir=str(Path(live_dir) / f"seed_{seed}"), dvcyaml=None, save_dvc_exp=False, report=None) as live:
+        live.log_params({"seed": seed, "model": prm.model, "train": prm.raw.get("train", {})})
+
+        def on_epoch(epoch: int, logs: dict):
+            for k in ("loss", "recon", "kl", "kl_weight", "lr"):
+                live.log_metric(f"train/{k}", logs[k])
+            last = epoch + 1 == prm.train.epochs
+            if (epoch + 1) % prm.train.eval_every == 0 or last:
+                for name, value in score_all(predictor(model), test, masks).items():
+                    live.log_metric(f"heldout/{name}", value)
+            live.next_step()
+            if _progress is not None:
+                with _progress.get_lock():
+                    _progress.value += 1
+
+        logs = fit(model, inputs, targets, prm.train, seed, on_epoch)
+    seconds = time.perf_counter() - t0
+    scores = score_all(predictor(model), test, masks)
+    save_checkpoint(Path(out_dir) / f"seed_{seed}.pt", model, {
+        "seed": seed, "params": prm.raw, "train_cases": prm.train_cases,
+        "final_loss": logs["loss"], "train_seconds": seconds, "heldout": scores})
+    return {"seed": seed, "seconds": seconds, "loss": logs["loss"]}
+
+
+def run(args) -> int:
+    from tqdm import tqdm
+
+    prm = P.load(args.params)
+    seeds = list(args.seed or prm.train.seeds)
+    # fail early, in the parent, on a bad table
+    tables.read_augmented(args.train)
+    tables.read_complete(args.test)
+    log.info("params %s: model %s, train %s, cases %s", prm.source, prm.model, prm.raw.get("train"), prm.train_cases)
+    log.info("seeds %s on %d process(es)", seeds, min(prm.train.jobs, len(seeds)))
+    jobs = min(prm.train.jobs, len(seeds))
+    todo = [(s, prm.source, args.train, args.test, args.out_dir, args.live_dir) for s in seeds]
+    ctx = mp.get_context("spawn")
+    counter = ctx.Value("l", 0)
+    total = prm.train.epochs * len(seeds)
+    t0 = time.perf_counter()
+    results = []
+    with tqdm(total=total, desc="train (epochs, all seeds)", unit="ep") as bar:
+        if jobs == 1:
+            _init_worker(counter)
+            for job in todo:
+                results.append(train_one(*job))
+                bar.update(counter.value - bar.n)
+        else:
+            with ctx.Pool(jobs, initializer=_init_worker, initargs=(counter,)) as pool:
+                pending = pool.starmap_async(train_one, todo)
+                while not pending.ready():
+                    pending.wait(0.5)
+                    bar.update(counter.value - bar.n)
+                results = pending.get()
+                bar.update(counter.value - bar.n)
+    for r in sorted(results, key=lambda r: r["seed"]):
+        log.info("seed %d: %.1f s, final loss %.4f", r["seed"], r["seconds"], r["loss"])
+    log.info("trained %d seed(s) in %.1f s wall", len(results), time.perf_counter() - t0)
+    return 0

@@ -1,0 +1,48 @@
+# The paper's MVAE trained and scored on the authors' real iCub data.
+# Paths are relative to this folder (DVC runs the stages from here).
+data:
+  # the authors' training file (7380 x 56); download it from their public repository
+  # ImperialCollegeLondon/Zambelli2019_RAS_multimodal_VAE, folder matlab/database
+  train_mat: ../../../shared/data/zambelli2019/final_database_train.mat
+  # their sequential test file (1487 x 28) in the same folder; null: hold out a share of train
+  test_mat: null
+  holdout: 0.2      # share of the 1845 distinct samples held out when test_mat is null
+  split_seed: 0
+
+# The paper's Table 1: named masks (present blocks). train: false drops a case from the
+# augmentation (the evaluation still uses all four to build its inputs).
+cases:
+  complete:
+    present: [q_t, q_prev, v_t, v_prev, p_t, p_prev, s_t, s_prev, u_t, u_prev]
+    train: true
+  previous_only:
+    present: [q_prev, v_prev, p_prev, s_prev, u_prev]
+    train: true
+  imitation:
+    present: [q_prev, v_t, v_prev]
+    train: true
+  vision_only:
+    present: [v_t, v_prev]
+    train: true
+
+model:
+  name: mvae
+  activation: elu        # the paper: relu; its 2-unit touch/sound layers die at our learning rate
+  sample_latent: false   # the authors sample z while training; the mean trains faster and scores better
+  init: authors
+
+train:
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+  jobs: 2
+  epochs: 400
+  batch_size: 256
+  lr: 0.002
+  lr_schedule: cosine
+  nll_beta: 1.0          # 0 is the paper's plain Gaussian NLL (see docs/departures.md)
+  kl:
+    schedule: constant   # the paper: beta = 0; the authors' code: linear, start 1, end 0, epochs 1000
+    start: 0.0
+  eval_every: 50
+
+evaluate:
+  window: [100, 1100]    # rows 100-1099 of a sequential test file, the authors' window
