@@ -1,0 +1,42 @@
+"""Motor babbling commands (paper, 4.1): u_j(t) = a_j sin(2 pi w t), a_j ~ U(-u_max, u_max).
+
+We take w = 1 / (2 * cycle_length): each cycle is one half sine, so every cycle starts and
+ends at zero velocity and moves each joint one way by a random amount (2 a_j T / pi); a
+full-period sine would bring the arm back to where the cycle began and explore far less.
+The amplitudes are drawn afresh for every joint at the start of every cycle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.layout import JOINTS
+
+
+class Babbler:
+    def __init__(self, u_max: float, cycle_length: float, rng: np.random.Generator):
+        self.u_max = u_max
+        self.cycle_length = cycle_length
+        self.rng = rng
+        self.cycle = -1
+        self.amplitudes = np.zeros(len(JOINTS))
+
+    def command(self, t: float) -> np.ndarray:
+        """Velocity command (deg/s, JOINTS order) at time t (s); t must not go backwards."""
+        cycle = int(np.floor(t / self.cycle_length + 1e-9))
+        while self.cycle < cycle:  # one draw per cycle, so the stream depends on the seed only
+            self.amplitudes = self.rng.uniform(-self.u_max, self.u_max, len(JOINTS))
+            self.cycle += 1
+        phase = (t - cycle * self.cycle_length) / self.cycle_length
+        return self.amplitudes * np.sin(np.pi * phase)
+
+
+def clip_to_limits(u: np.ndarray, q: np.ndarray, limits: np.ndarray, dt: float):
+    """Clip velocities (deg/s) so that one control period of dt s cannot cross a limit.
+
+    ``limits`` is len(JOINTS) x 2 (deg). Returns the clipped command and a per-joint flag.
+    """
+    lo = (limits[:, 0] - q) / dt
+    hi = (limits[:, 1] - q) / dt
+    out = np.clip(u, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
+    return out, out != u

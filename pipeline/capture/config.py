@@ -1,0 +1,170 @@
+"""The `babble:` section of params.yaml, validated into a frozen dataclass.
+
+Every key must be known and every value of the right type and range; a wrong one raises a
+ParamError that names it (``babble.<key>``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from pipeline.errors import ParamError
+from pipeline.layout import JOINTS
+from pipeline.simulation.robot import SPEED_LIMIT_DEG_S, START_DEG, urdf_arm_limits_deg
+
+SECTION = "babble"
+
+
+@dataclass(frozen=True)
+class BabbleConfig:
+    seed: int = 0
+    samples: int = 3000  # stereo samples recorded
+    sample_rate: float = 4.0  # Hz: samples (images, joints, touch, ...) per second
+    control_rate: float = 40.0  # Hz: velocity command updates per second
+    physics_rate: float = 240.0  # Hz: physics steps per second
+    cycle_length: float = 1.5  # s: one babbling cycle (a half sine of each joint's velocity)
+    u_max: float = 20.0  # deg/s: the amplitudes a_j are drawn from U(-u_max, u_max)
+    # babbling range per joint, deg (inside the model's limits): commands are clipped to it
+    joint_limits: dict = field(default_factory=lambda: {
+        "shoulder_pitch": (-60.0, -15.0), "shoulder_roll": (15.0, 55.0),
+        "shoulder_yaw": (-15.0, 35.0), "elbow": (25.0, 85.0)})
+    eye_tilt: float = 25.0  # deg down from the head's gaze
+    eye_version: float = 15.0  # deg to the robot's right
+    near_plane: float = 0.05  # m: past the head shell
+    far_plane: float = 3.0  # m
+    keyboard_position: tuple = (-0.30, 0.20, -0.02)  # m, world: centre of the key tops
+    touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
+    image_format: str = "png"  # png (lossless) or jpeg
+    jpeg_quality: int = 90
+    parallel_render: bool = False  # render the right eye in a second process (see the benchmark)
+
+    @property
+    def steps_per_control(self) -> int:
+        return round(self.physics_rate / self.control_rate)
+
+    @property
+    def controls_per_sample(self) -> int:
+        return round(self.control_rate / self.sample_rate)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["joint_limits"] = {j: list(self.joint_limits[j]) for j in JOINTS}
+        d["keyboard_position"] = list(self.keyboard_position)
+        return d
+
+
+def _number(key: str, value, *, positive=False, integer=False, lo=None, hi=None):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or (integer and not isinstance(value, int)):
+        raise ParamError(f"{SECTION}.{key}", f"expected {'an integer' if integer else 'a number'}, got {value!r}")
+    if not math.isfinite(value):
+        raise ParamError(f"{SECTION}.{key}", f"must be finite, got {value!r}")
+    if positive and value <= 0:
+        raise ParamError(f"{SECTION}.{key}", f"must be positive, got {value!r}")
+    if lo is not None and value < lo:
+        raise ParamError(f"{SECTION}.{key}", f"must be at least {lo}, got {value!r}")
+    if hi is not None and value > hi:
+        raise ParamError(f"{SECTION}.{key}", f"must be at most {hi}, got {value!r}")
+    return value if integer else float(value)
+
+
+def _multiple(key: str, fast: float, slow: float, slow_key: str) -> None:
+    ratio = fast / slow
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ParamError(f"{SECTION}.{key}", f"must be a whole multiple of {slow_key} ({slow}), got {fast}")
+
+
+def from_dict(raw) -> BabbleConfig:
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ParamError(SECTION, f"expected a mapping, got {type(raw).__name__}")
+    known = {f.name for f in dataclasses.fields(BabbleConfig)}
+    for key in raw:
+        if key not in known:
+            raise ParamError(f"{SECTION}.{key}", f"unknown key; expected one of {sorted(known)}")
+    d = {**dataclasses.asdict(BabbleConfig()), **raw}
+
+    out = {
+        "seed": _number("seed", d["seed"], integer=True, lo=0),
+        "samples": _number("samples", d["samples"], integer=True, lo=1),
+        "sample_rate": _number("sample_rate", d["sample_rate"], positive=True),
+        "control_rate": _number("control_rate", d["control_rate"], positive=True),
+        "physics_rate": _number("physics_rate", d["physics_rate"], positive=True, lo=60.0),
+        "cycle_length": _number("cycle_length", d["cycle_length"], positive=True),
+        "u_max": _number("u_max", d["u_max"], positive=True),
+        "eye_tilt": _number("eye_tilt", d["eye_tilt"], lo=-60.0, hi=60.0),
+        "eye_version": _number("eye_version", d["eye_version"], lo=-60.0, hi=60.0),
+        "near_plane": _number("near_plane", d["near_plane"], positive=True),
+        "far_plane": _number("far_plane", d["far_plane"], positive=True),
+        "touch_threshold": _number("touch_threshold", d["touch_threshold"], positive=True, hi=1.0),
+        "jpeg_quality": _number("jpeg_quality", d["jpeg_quality"], integer=True, lo=1, hi=100),
+    }
+    _multiple("control_rate", out["control_rate"], out["sample_rate"], "sample_rate")
+    _multiple("physics_rate", out["physics_rate"], out["control_rate"], "control_rate")
+    if out["far_plane"] <= out["near_plane"]:
+        raise ParamError(f"{SECTION}.far_plane", f"must be beyond near_plane ({out['near_plane']})")
+    limit = min(SPEED_LIMIT_DEG_S.values())
+    if out["u_max"] > limit:
+        raise ParamError(f"{SECTION}.u_max", f"{out['u_max']} deg/s is above the joints' speed limit "
+                         f"({limit} deg/s)")
+
+    if d["image_format"] not in ("png", "jpeg"):
+        raise ParamError(f"{SECTION}.image_format", f"expected 'png' or 'jpeg', got {d['image_format']!r}")
+    out["image_format"] = d["image_format"]
+    if not isinstance(d["parallel_render"], bool):
+        raise ParamError(f"{SECTION}.parallel_render", f"expected true or false, got {d['parallel_render']!r}")
+    out["parallel_render"] = d["parallel_render"]
+
+    kp = d["keyboard_position"]
+    if not isinstance(kp, (list, tuple)) or len(kp) != 3:
+        raise ParamError(f"{SECTION}.keyboard_position", f"expected [x, y, z] in metres, got {kp!r}")
+    out["keyboard_position"] = tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp))
+
+    lims = d["joint_limits"]
+    if not isinstance(lims, dict):
+        raise ParamError(f"{SECTION}.joint_limits", f"expected a mapping joint -> [low, high], got {lims!r}")
+    model = urdf_arm_limits_deg()
+    for key in lims:
+        if key not in JOINTS:
+            raise ParamError(f"{SECTION}.joint_limits.{key}", f"unknown joint; expected one of {list(JOINTS)}")
+    checked = {}
+    for j in JOINTS:
+        key = f"joint_limits.{j}"
+        if j not in lims:
+            raise ParamError(f"{SECTION}.{key}", "missing")
+        pair = lims[j]
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise ParamError(f"{SECTION}.{key}", f"expected [low, high] in degrees, got {pair!r}")
+        lo, hi = (_number(key, v) for v in pair)
+        if lo >= hi:
+            raise ParamError(f"{SECTION}.{key}", f"low ({lo}) must be below high ({hi})")
+        if lo < model[j][0] - 1e-6 or hi > model[j][1] + 1e-6:
+            raise ParamError(f"{SECTION}.{key}", f"[{lo}, {hi}] leaves the model's range "
+                             f"[{model[j][0]:.1f}, {model[j][1]:.1f}]")
+        if not lo <= START_DEG[j] <= hi:
+            raise ParamError(f"{SECTION}.{key}", f"must contain the start pose ({START_DEG[j]} deg)")
+        checked[j] = (lo, hi)
+    out["joint_limits"] = checked
+    return BabbleConfig(**out)
+
+
+def load(path) -> BabbleConfig:
+    path = Path(path)
+    source = str(path)
+    if not path.exists():
+        raise ParamError(SECTION, f"file {path} not found", source=source)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ParamError(SECTION, f"not valid YAML: {exc}", source=source) from None
+    if not isinstance(doc, dict) or SECTION not in doc:
+        raise ParamError(SECTION, "section missing", source=source)
+    try:
+        return from_dict(doc[SECTION])
+    except ParamError as exc:
+        raise ParamError(exc.key, exc.problem, source=source) from None

@@ -1,0 +1,214 @@
+"""The babbling capture: babble in the scene and record every sense to one MCAP file.
+
+Timing: sample k is taken at t_k = k / sample_rate (simulated). At t_k the joints, skin and
+keys are read, the eyes render, and the command for t_k is computed and sent; then the
+physics runs to t_{k+1}, with the command updated at control_rate and MIDI events detected
+at every physics step (their log time is the step's time).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import platform
+import time
+from dataclasses import dataclass
+from importlib import metadata as importlib_metadata
+
+import numpy as np
+import pybullet as p
+
+from pipeline.capture import mcap_io
+from pipeline.capture.babbling import Babbler, clip_to_limits
+from pipeline.capture.config import BabbleConfig
+from pipeline.capture.render_worker import make_renderer
+from pipeline.layout import JOINTS
+from pipeline.simulation import cameras, piano
+from pipeline.simulation.robot import MODEL, RENDERED_LINKS
+from pipeline.simulation.scene import Scene, SceneConfig
+
+log = logging.getLogger(__name__)
+
+PACKAGES = ("pybullet", "icub-models", "numpy", "opencv-python-headless", "mcap",
+            "mcap-protobuf-support", "foxglove-schemas-protobuf", "protobuf")
+
+
+def scene_config(cfg: BabbleConfig) -> SceneConfig:
+    return SceneConfig(physics_rate=cfg.physics_rate, eye_tilt=cfg.eye_tilt,
+                       eye_version=cfg.eye_version, near_plane=cfg.near_plane,
+                       far_plane=cfg.far_plane, keyboard_position=tuple(cfg.keyboard_position),
+                       touch_threshold=cfg.touch_threshold)
+
+
+def versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for pkg in PACKAGES:
+        try:
+            out[pkg] = importlib_metadata.version(pkg)
+        except importlib_metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+@dataclass
+class CaptureStats:
+    samples: int = 0
+    both_in_view: int = 0
+    touch: int = 0
+    sound: int = 0
+    clipped: int = 0
+    note_ons: int = 0
+    seconds: float = 0.0
+    render_wait: float = 0.0  # s the main process waited for images
+
+    def shares(self) -> dict[str, float]:
+        n = max(self.samples, 1)
+        return {"both_in_view": self.both_in_view / n, "touch": self.touch / n,
+                "sound": self.sound / n, "clipped": self.clipped / n}
+
+
+def _ns(t: float) -> int:
+    return int(round(t * 1e9))
+
+
+def _write_static(rec: mcap_io.Recording, cfg: BabbleConfig, eyes) -> None:
+    for name, eye in eyes.items():
+        quat = _quat_from_matrix(eye.rotation)
+        rec.proto("/tf", mcap_io.frame_transform(0, "world", f"{name}_eye", eye.position, quat), 0)
+    rec.metadata("babble", {
+        "params": json.dumps(cfg.to_dict(), sort_keys=True),
+        "seed": cfg.seed,
+        "versions": json.dumps(versions(), sort_keys=True),
+        "model": MODEL,
+        "joints": json.dumps(list(JOINTS)),
+        "rendered_links": json.dumps(list(RENDERED_LINKS)),
+        "camera": json.dumps({"width": cameras.WIDTH, "height": cameras.HEIGHT, "fx": cameras.FX,
+                              "fy": cameras.FY, "cx": cameras.CX, "cy": cameras.CY,
+                              "baseline_m": 2 * cameras.HALF_BASELINE,
+                              "eye_tilt_deg": cfg.eye_tilt, "eye_version_deg": cfg.eye_version,
+                              "poses": {n: {"position": e.position.tolist(),
+                                            "rotation": e.rotation.tolist()} for n, e in eyes.items()}}),
+        "keyboard": json.dumps({"notes": piano.notes(), "position_m": list(cfg.keyboard_position),
+                                "key_pitch_m": piano.KEY_PITCH, "key_length_m": piano.KEY_LENGTH,
+                                "travel_m": piano.TRAVEL, "on_fraction": piano.ON_FRACTION,
+                                "off_fraction": piano.OFF_FRACTION}),
+        "clock": "simulated time since the start of the capture, ns",
+    })
+
+
+def _quat_from_matrix(m: np.ndarray) -> tuple[float, float, float, float]:
+    """Rotation matrix -> quaternion (x, y, z, w)."""
+    w = np.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+    x = np.copysign(np.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2, m[2, 1] - m[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2, m[0, 2] - m[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2, m[1, 0] - m[0, 1])
+    return (float(x), float(y), float(z), float(w))
+
+
+def _write_sample(rec, cfg, eyes, t_ns, state, shot) -> None:
+    q, v, effort, cmd, skin, keys, sounding = state
+    rec.proto("/joint_states", mcap_io.joint_states(t_ns, JOINTS, np.radians(q), np.radians(v), effort), t_ns)
+    rec.json("/joint_commands", {"names": list(JOINTS), **cmd}, t_ns)
+    for name in eyes:
+        frame = f"{name}_eye"
+        rec.proto(f"/camera/{name}/image",
+                  mcap_io.compressed_image(t_ns, frame, shot[name]["data"], cfg.image_format), t_ns)
+        rec.proto(f"/camera/{name}/calibration",
+                  mcap_io.camera_calibration(t_ns, frame, cameras.calibration(name)), t_ns)
+    rec.json("/touch", {"taxels": [round(float(a), 6) for a in skin["taxels"]],
+                        "mean": round(skin["mean"], 6), "threshold": cfg.touch_threshold,
+                        "touch": bool(skin["touch"]), "force_n": round(skin["force"], 6),
+                        "contacts": skin["contacts"]}, t_ns)
+    rec.json("/piano/keys", {"depression_m": [round(max(-x, 0.0), 6) for x in keys],
+                             "sounding": sounding}, t_ns)
+    gt = shot["ground_truth"]
+    hand = {"frame_id": "world", "position_m": [round(float(x), 6) for x in gt["position"]]}
+    for name in eyes:
+        u, vv, depth, seen = gt[name]
+        hand[name] = {"u": round(float(u), 4), "v": round(float(vv), 4), "depth_m": round(depth, 6),
+                      "in_view": bool(seen), "hand_pixels": shot[name]["hand_pixels"]}
+    rec.json("/ground_truth/hand", hand, t_ns)
+
+
+def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> CaptureStats:
+    """Run the babbling and write the recording to an open binary ``stream``.
+
+    ``progress(n)`` is called after each sample; ``on_sample(k)`` too (tests use it to
+    interrupt a capture).
+    """
+    stats = CaptureStats()
+    start = time.perf_counter()
+    rng = np.random.default_rng(cfg.seed)
+    babbler = Babbler(cfg.u_max, cfg.cycle_length, rng)
+    limits = np.array([cfg.joint_limits[j] for j in JOINTS], dtype=float)
+    dt_control = 1.0 / cfg.control_rate
+    scene = Scene(scene_config(cfg))
+    renderer = make_renderer(scene_config(cfg), cfg.image_format, cfg.jpeg_quality, cfg.parallel_render)
+    try:
+        rec = mcap_io.Recording(stream)
+        _write_static(rec, cfg, renderer.eyes)
+        clip_counts = np.zeros(len(JOINTS), dtype=int)
+        control = 0  # control updates so far
+        for k in range(cfg.samples):
+            t = scene.time
+            t_ns = _ns(t)
+            joints, keys = scene.view_state()
+            renderer.submit(joints, keys)  # renders while we step the physics below
+
+            q, v = scene.arm_state()
+            effort = [s[3] for s in p.getJointStates(scene.robot.id, scene.robot.arm,
+                                                       physicsClientId=scene.physics)]
+            skin = scene.skin.read()
+            sounding = [n for n, on in zip(scene.piano.notes, scene.piano.sounding) if on]
+            midi = []
+            cmd = None
+            for c in range(cfg.controls_per_sample):
+                tc = control * dt_control
+                raw = babbler.command(tc)
+                qc = q if c == 0 else scene.arm_state()[0]
+                u, clipped = clip_to_limits(raw, qc, limits, dt_control)
+                clip_counts += clipped
+                if c == 0:
+                    cmd = {"velocity_deg_s": [round(float(x), 6) for x in u],
+                           "babble_deg_s": [round(float(x), 6) for x in raw],
+                           "clipped": [bool(x) for x in clipped],
+                           "cycle": int(np.floor(tc / cfg.cycle_length + 1e-9)),
+                           "phase": round(float((tc % cfg.cycle_length) / cfg.cycle_length), 6)}
+                scene.set_arm_velocity(u)
+                control += 1
+                for _ in range(cfg.steps_per_control):
+                    midi.extend(scene.step())
+            cmd["clipped_controls"] = clip_counts.tolist()
+            clip_counts[:] = 0
+
+            wait = time.perf_counter()
+            shot = renderer.result()
+            stats.render_wait += time.perf_counter() - wait
+            _write_sample(rec, cfg, renderer.eyes, t_ns, (q, v, effort, cmd, skin, keys, sounding), shot)
+            for ev in midi:
+                rec.json("/midi", {"event": ev.kind, "note": ev.note, "velocity": ev.velocity,
+                                   "key": ev.key, "channel": 0}, _ns(ev.step / cfg.physics_rate))
+
+            stats.samples += 1
+            gt = shot["ground_truth"]
+            stats.both_in_view += bool(gt["left"][3] and gt["right"][3])
+            stats.touch += bool(skin["touch"])
+            stats.sound += bool(sounding)
+            stats.clipped += bool(any(cmd["clipped"]))
+            stats.note_ons += sum(ev.kind == "note_on" for ev in midi)
+            if progress is not None:
+                progress(1)
+            if on_sample is not None:
+                on_sample(k)
+        rec.finish()
+    finally:
+        renderer.close()
+        scene.close()
+    stats.seconds = time.perf_counter() - start
+    return stats
+
+
+def capture_to(cfg: BabbleConfig, path, progress=None, on_sample=None) -> CaptureStats:
+    """Capture to ``path`` atomically: an interrupted capture leaves nothing there."""
+    with mcap_io.AtomicFile(path) as stream:
+        return capture(cfg, stream, progress=progress, on_sample=on_sample)
