@@ -35,8 +35,11 @@ def check_model_params(model_params: dict, source: str = "params.yaml") -> None:
         raise ParamError("model", str(exc), source) from None
 
 
-def build_model(model_params: dict, source: str = "params.yaml") -> torch.nn.Module:
+def build_model(model_params: dict, source: str = "params.yaml", seed: int | None = None) -> torch.nn.Module:
+    """The model of ``model_params``; with ``seed``, its initial weights depend on nothing else."""
     cls, config = _split(model_params, source)
+    if seed is not None:
+        torch.manual_seed(seed)
     return cls(config)
 
 

@@ -6,7 +6,7 @@ log-variance for every one of its dims. Input: the masked 28-vector (-2 = missin
 
 The five modality networks at one depth are computed as one block-diagonal linear layer:
 the same function and the same parameters as five separate layers (off-diagonal weights are
-held at zero), but one matrix product instead of five, which is what makes CPU training fast.
+held at zero: their gradient is masked), but one matrix product instead of five, which is what makes CPU training fast.
 """
 
 from __future__ import annotations
@@ -75,9 +75,13 @@ class BlockLinear(nn.Module):
                 mask[r:r + fo, c:c + fi] = 1
                 r, c = r + fo, c + fi
         self.register_buffer("mask", mask)
+        # off-block weights start at zero and get zero gradient, so Adam never moves them:
+        # the forward pass is a plain dense product, with no mask to apply
+        if len(in_sizes) > 1:
+            self.weight.register_hook(lambda grad: grad * self.mask)
 
     def forward(self, x):
-        return F.linear(x, self.weight * self.mask, self.bias)
+        return F.linear(x, self.weight, self.bias)
 
 
 def _check_init(init: str) -> None:

@@ -45,7 +45,7 @@ def train_one(seed: int, params_path: str, train_path: str, test_path: str, out_
     inputs, targets, _, _ = tables.read_augmented(train_path)
     test, _, _ = tables.read_complete(test_path)
     masks = prm.case_masks
-    model = build_model(prm.model, prm.source)
+    model = build_model(prm.model, prm.source, seed=seed)
     t0 = time.perf_counter()
     with Live(dir=str(Path(live_dir) / f"seed_{seed}"), dvcyaml=None, save_dvc_exp=False, report=None) as live:
         live.log_params({"seed": seed, "model": prm.model, "train": prm.raw.get("train", {})})

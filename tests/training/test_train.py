@@ -1,0 +1,78 @@
+import json
+
+import numpy as np
+import torch
+
+from pipeline import layout
+from pipeline.cli import main
+from pipeline.dataset.prepare import augment
+from pipeline.models import build_model, load_checkpoint
+from pipeline.models.losses import mvae_loss
+from pipeline.params import Train
+from pipeline.training.loop import fit
+from tests.conftest import paired_mat, paper_cases, small_params, synthetic_rows, write_mat
+
+
+def _data(n=120):
+    rows = synthetic_rows(n)
+    masks = {k: layout.mask_of(v["present"]) for k, v in paper_cases().items()}
+    inputs, targets, _ = augment(rows, masks)
+    return inputs, targets
+
+
+def _loss(model, x, y):
+    model.eval()
+    with torch.no_grad():
+        return mvae_loss(model(torch.as_tensor(x)), torch.as_tensor(y), 0.0, 1.0)[0].item()
+
+
+def test_training_lowers_the_loss_on_a_small_slice():
+    x, y = _data()
+    model = build_model({"name": "mvae", "activation": "elu", "sample_latent": False})
+    before = _loss(model, x, y)
+    fit(model, x, y, Train(epochs=30, batch_size=64, lr=2e-3), seed=0)
+    assert _loss(model, x, y) < before - 0.5
+
+
+def test_training_is_deterministic_for_a_seed():
+    x, y = _data(60)
+    outs = []
+    for seed in (1, 1, 2):
+        model = build_model({"name": "mvae", "activation": "elu"}, seed=seed)
+        fit(model, x, y, Train(epochs=3, batch_size=32), seed=seed)
+        outs.append(model(torch.as_tensor(x[:5])).mean.detach())
+    assert torch.equal(outs[0], outs[1]) and not torch.equal(outs[0], outs[2])
+
+
+def test_the_study_stages_end_to_end(tmp_path):
+    rows = synthetic_rows(200)
+    params = small_params(tmp_path, write_mat(tmp_path / "train.mat", paired_mat(rows)),
+                          write_mat(tmp_path / "test.mat", synthetic_rows(150, seed=1), "final_database_test"),
+                          seeds=[0, 1], epochs=4)
+    d, m = tmp_path / "data", tmp_path / "models"
+    assert main(["prepare", "--params", str(params), "--out-dir", str(d)]) == 0
+    assert main(["train", "--params", str(params), "--train", str(d / "train.parquet"), "--test",
+                 str(d / "test.parquet"), "--out-dir", str(m), "--live-dir", str(tmp_path / "live")]) == 0
+    assert sorted(p.name for p in m.glob("*.pt")) == ["seed_0.pt", "seed_1.pt"]
+    _, payload = load_checkpoint(m / "seed_1.pt")
+    assert payload["seed"] == 1 and payload["train_cases"] == list(paper_cases())
+    # dvclive: a loss per epoch, held-out scores every eval_every (2) epochs and at the end
+    live = tmp_path / "live" / "seed_0"
+    loss = (live / "plots" / "metrics" / "train" / "loss.tsv").read_text().strip().splitlines()
+    assert len(loss) == 1 + 4
+    inverse = (live / "plots" / "metrics" / "heldout" / "inverse_model.tsv").read_text().strip().splitlines()
+    assert len(inverse) == 1 + 2
+    assert "seed: 0" in (live / "params.yaml").read_text()
+
+    metrics, table = tmp_path / "metrics.json", tmp_path / "table.md"
+    assert main(["evaluate", "--params", str(params), "--test", str(d / "test.parquet"), "--models", str(m),
+                 "--metrics", str(metrics), "--table", str(table)]) == 0
+    result = json.loads(metrics.read_text())
+    assert result["seeds"] == [0, 1]
+    # a sequential test file: all rows and the authors' window (rows 100-1099, cut to 100-149)
+    assert set(result["scores"]) == {"all", "rows_100_149"}
+    assert result["scores"]["rows_100_149"]["rows"] == 50
+    s = result["scores"]["all"]["summary"]["inverse_model"]
+    assert s["n"] == 2 and s["q1"] <= s["median"] <= s["q3"]
+    text = table.read_text()
+    assert "| q |" in text and "forward model" in text and "paper" in text
