@@ -1,6 +1,6 @@
 babble:
   seed: 0
-  samples: 3000          # stereo samples (12.5 min simulated at 4 Hz)
+  samples: 4000          # stereo samples (16.7 min simulated at 4 Hz)
   sample_rate: 4.0       # Hz, as the paper's dataset (7380 samples in ~30 min)
   control_rate: 40.0     # Hz, velocity command updates
   physics_rate: 240.0    # Hz

@@ -31,12 +31,15 @@ class Babbler:
         return self.amplitudes * np.sin(np.pi * phase)
 
 
-def clip_to_limits(u: np.ndarray, q: np.ndarray, limits: np.ndarray, dt: float):
-    """Clip velocities (deg/s) so that one control period of dt s cannot cross a limit.
+def clip_to_limits(u: np.ndarray, q: np.ndarray, limits: np.ndarray, dt: float,
+                   speed_limit: float = np.inf):
+    """Clip velocities (deg/s) so that one control period of dt s ends inside the limits.
 
-    ``limits`` is len(JOINTS) x 2 (deg). Returns the clipped command and a per-joint flag.
+    ``limits`` is len(JOINTS) x 2 (deg). A joint that contact or its own dynamics pushed past
+    a limit is sent back towards it, no faster than ``speed_limit``. Returns the clipped
+    command and a per-joint flag.
     """
-    lo = (limits[:, 0] - q) / dt
-    hi = (limits[:, 1] - q) / dt
-    out = np.clip(u, np.minimum(lo, 0.0), np.maximum(hi, 0.0))
+    lo = np.clip((limits[:, 0] - q) / dt, -speed_limit, speed_limit)
+    hi = np.clip((limits[:, 1] - q) / dt, -speed_limit, speed_limit)
+    out = np.clip(u, lo, hi)
     return out, out != u

@@ -23,7 +23,7 @@ SECTION = "babble"
 @dataclass(frozen=True)
 class BabbleConfig:
     seed: int = 0
-    samples: int = 3000  # stereo samples recorded
+    samples: int = 4000  # stereo samples recorded
     sample_rate: float = 4.0  # Hz: samples (images, joints, touch, ...) per second
     control_rate: float = 40.0  # Hz: velocity command updates per second
     physics_rate: float = 240.0  # Hz: physics steps per second

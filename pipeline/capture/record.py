@@ -24,7 +24,7 @@ from pipeline.capture.config import BabbleConfig
 from pipeline.capture.render_worker import make_renderer
 from pipeline.layout import JOINTS
 from pipeline.simulation import cameras, piano
-from pipeline.simulation.robot import MODEL, RENDERED_LINKS
+from pipeline.simulation.robot import MODEL, RENDERED_LINKS, SPEED_LIMIT_DEG_S
 from pipeline.simulation.scene import Scene, SceneConfig
 
 log = logging.getLogger(__name__)
@@ -59,7 +59,7 @@ class CaptureStats:
     clipped: int = 0
     note_ons: int = 0
     seconds: float = 0.0
-    render_wait: float = 0.0  # s the main process waited for images
+    render_seconds: float = 0.0  # s the main process spent rendering or waiting for images
 
     def shares(self) -> dict[str, float]:
         n = max(self.samples, 1)
@@ -142,6 +142,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
     babbler = Babbler(cfg.u_max, cfg.cycle_length, rng)
     limits = np.array([cfg.joint_limits[j] for j in JOINTS], dtype=float)
     dt_control = 1.0 / cfg.control_rate
+    speed_limit = min(SPEED_LIMIT_DEG_S.values())
     scene = Scene(scene_config(cfg))
     renderer = make_renderer(scene_config(cfg), cfg.image_format, cfg.jpeg_quality, cfg.parallel_render)
     try:
@@ -153,7 +154,9 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
             t = scene.time
             t_ns = _ns(t)
             joints, keys = scene.view_state()
-            renderer.submit(joints, keys)  # renders while we step the physics below
+            t0 = time.perf_counter()
+            renderer.submit(joints, keys)  # a worker renders while we step the physics below
+            stats.render_seconds += time.perf_counter() - t0
 
             q, v = scene.arm_state()
             effort = [s[3] for s in p.getJointStates(scene.robot.id, scene.robot.arm,
@@ -166,7 +169,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
                 tc = control * dt_control
                 raw = babbler.command(tc)
                 qc = q if c == 0 else scene.arm_state()[0]
-                u, clipped = clip_to_limits(raw, qc, limits, dt_control)
+                u, clipped = clip_to_limits(raw, qc, limits, dt_control, speed_limit)
                 clip_counts += clipped
                 if c == 0:
                     cmd = {"velocity_deg_s": [round(float(x), 6) for x in u],
@@ -174,6 +177,8 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
                            "clipped": [bool(x) for x in clipped],
                            "cycle": int(np.floor(tc / cfg.cycle_length + 1e-9)),
                            "phase": round(float((tc % cfg.cycle_length) / cfg.cycle_length), 6)}
+                if k == cfg.samples - 1:
+                    break  # the recording ends at the last sample: nothing is logged after it
                 scene.set_arm_velocity(u)
                 control += 1
                 for _ in range(cfg.steps_per_control):
@@ -181,9 +186,9 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
             cmd["clipped_controls"] = clip_counts.tolist()
             clip_counts[:] = 0
 
-            wait = time.perf_counter()
+            t0 = time.perf_counter()
             shot = renderer.result()
-            stats.render_wait += time.perf_counter() - wait
+            stats.render_seconds += time.perf_counter() - t0
             _write_sample(rec, cfg, renderer.eyes, t_ns, (q, v, effort, cmd, skin, keys, sounding), shot)
             for ev in midi:
                 rec.json("/midi", {"event": ev.kind, "note": ev.note, "velocity": ev.velocity,

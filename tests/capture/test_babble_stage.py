@@ -1,0 +1,58 @@
+"""The babble and summary stages through the CLI, and what an interrupted capture leaves."""
+
+import subprocess
+import sys
+
+import pytest
+
+from pipeline.capture.config import from_dict
+from pipeline.capture.record import capture_to
+from pipeline.capture.summary import summarize
+from pipeline.cli import main
+
+
+def test_interrupted_capture_leaves_no_file(tmp_path):
+    out = tmp_path / "raw" / "babbling.mcap"
+
+    def stop(k):
+        if k == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        capture_to(from_dict({"samples": 20}), out, on_sample=stop)
+    assert not out.exists()
+    assert list(out.parent.iterdir()) == []  # the temporary file is gone too
+
+
+def test_babble_stage_rejects_bad_params_without_a_traceback(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("babble:\n  u_max: 1000\n")
+    out = tmp_path / "b.mcap"
+    proc = subprocess.run([sys.executable, "-m", "pipeline", "babble", "--params", str(params),
+                           "--out", str(out)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert "babble.u_max" in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists()
+
+
+def test_babble_then_summary(tmp_path, capsys):
+    params = tmp_path / "params.yaml"
+    params.write_text("babble:\n  samples: 8\n  parallel_render: true\n")
+    out = tmp_path / "b.mcap"
+    assert main(["babble", "--params", str(params), "--out", str(out)]) == 0
+    assert out.exists()
+    assert main(["summary", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "/camera/left/image" in text and "foxglove.CompressedImage" in text
+    assert "320x240x3" in text and "duration: 1.750 s" in text
+    line = next(l for l in text.splitlines() if l.strip().startswith("/joint_states"))
+    assert line.split()[-1] == "8"
+
+
+def test_summary_of_a_broken_file_is_a_data_error(tmp_path):
+    from pipeline.errors import DataError
+
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"not an mcap file at all")
+    with pytest.raises(DataError):
+        summarize(bad)

@@ -1,0 +1,34 @@
+import numpy as np
+
+from pipeline.capture.babbling import Babbler, clip_to_limits
+
+
+def test_each_cycle_starts_and_ends_at_zero_velocity():
+    b = Babbler(20.0, 1.5, np.random.default_rng(0))
+    for cycle in range(5):
+        start = b.command(cycle * 1.5)
+        assert np.allclose(start, 0.0)
+        mid = b.command(cycle * 1.5 + 0.75)
+        assert np.all(np.abs(mid) <= 20.0) and np.any(np.abs(mid) > 0)
+        assert np.allclose(b.command(cycle * 1.5 + 1.5 - 1e-9), 0.0, atol=1e-6)
+
+
+def test_amplitudes_are_drawn_per_cycle_from_the_seed():
+    a = [Babbler(20.0, 1.5, np.random.default_rng(7)).command(t) for t in (0.3, 2.0)]
+    b = [Babbler(20.0, 1.5, np.random.default_rng(7)).command(t) for t in (0.3, 2.0)]
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+
+
+def test_clipping_keeps_one_control_period_inside_the_limits():
+    limits = np.array([[-60, -15], [15, 55], [-15, 35], [25, 85]], dtype=float)
+    q = np.array([-15.2, 30, 34.9, 25.0])
+    u, clipped = clip_to_limits(np.array([20.0, 5.0, 20.0, -20.0]), q, limits, 0.025)
+    assert clipped.tolist() == [True, False, True, True]
+    assert np.all(q + u * 0.025 <= limits[:, 1] + 1e-9) and np.all(q + u * 0.025 >= limits[:, 0] - 1e-9)
+
+
+def test_a_joint_past_its_limit_is_sent_back_no_faster_than_the_speed_limit():
+    limits = np.array([[-60, -15], [15, 55], [-15, 35], [25, 85]], dtype=float)
+    q = np.array([-14.9, 30, 30, 22.0])  # overshot high on the first joint, low on the last
+    u, clipped = clip_to_limits(np.array([10.0, 0.0, 0.0, -10.0]), q, limits, 0.025, 60.0)
+    assert np.isclose(u[0], -0.1 / 0.025) and u[3] == 60.0 and clipped[0] and clipped[3]
