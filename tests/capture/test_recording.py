@@ -135,3 +135,16 @@ def test_same_seed_gives_the_same_bytes(short_capture, tmp_path):
     again = tmp_path / "again.mcap"
     capture_to(from_dict(SHORT), again)
     assert again.read_bytes() == path.read_bytes()
+
+
+def test_render_worker_gives_the_same_images_as_rendering_in_process(messages, tmp_path):
+    from pipeline.capture.reading import iter_messages
+
+    path = tmp_path / "parallel.mcap"
+    capture_to(from_dict({**SHORT, "samples": 6, "parallel_render": True}), path)
+    theirs = {(topic, t): m.data for topic, t, m in
+              iter_messages(path, ["/camera/left/image", "/camera/right/image"])}
+    assert len(theirs) == 12
+    for topic in ("/camera/left/image", "/camera/right/image"):
+        for t, m in messages[topic][:6]:
+            assert theirs[(topic, t)] == m.data

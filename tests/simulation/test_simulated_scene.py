@@ -81,7 +81,7 @@ def test_render_model_draws_the_same_image_as_the_full_robot(view):
             for eye in cameras.EYES:
                 a, _ = cameras.render(view.eyes[eye], view.client, segmentation=False)
                 b, _ = cameras.render(view.eyes[eye], client, segmentation=False)
-                assert np.mean(np.any(a != b, axis=2)) < 0.002, (q, eye)
+                assert np.array_equal(a, b), (q, eye)
     finally:
         p.disconnect(client)
 
