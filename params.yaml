@@ -20,3 +20,42 @@ babble:
   image_format: png      # png or jpeg
   jpeg_quality: 90
   parallel_render: false # true: right eye in a second process
+
+# --- learning: the same code and keys as studies/icub2019/params.yaml -------------------
+# The paper's Table 1: named masks (present blocks); train: false drops a case from the
+# augmentation (`dvc exp run -S cases.imitation.train=false`).
+cases:
+  complete:
+    present: [q_t, q_prev, v_t, v_prev, p_t, p_prev, s_t, s_prev, u_t, u_prev]
+    train: true
+  previous_only:
+    present: [q_prev, v_prev, p_prev, s_prev, u_prev]
+    train: true
+  imitation:
+    present: [q_prev, v_t, v_prev]
+    train: true
+  vision_only:
+    present: [v_t, v_prev]
+    train: true
+
+model:
+  name: mvae
+  activation: elu        # the paper: relu (docs/departures.md)
+  sample_latent: false
+  init: authors
+
+train:
+  seeds: [0]
+  jobs: 1
+  epochs: 400
+  batch_size: 256
+  lr: 0.002
+  lr_schedule: cosine
+  nll_beta: 1.0
+  kl:
+    schedule: constant
+    start: 0.0
+  eval_every: 50
+
+evaluate:
+  window: [100, 1100]

@@ -17,6 +17,8 @@ from pipeline.errors import PipelineError
 COMMANDS: dict[str, tuple[str, str]] = {
     "babble": ("pipeline.capture.babble", "motor babbling in PyBullet, recorded to MCAP"),
     "summary": ("pipeline.capture.summary", "print a summary of an MCAP recording"),
+    "track": ("pipeline.perception.track", "track the hand in both eyes of a recording; frames.parquet"),
+    "dataset": ("pipeline.dataset.build", "frames.parquet -> normalised, split, augmented train/test parquet"),
     "prepare": ("pipeline.dataset.prepare", "turn an authors' .mat file into train/test parquet"),
     "train": ("pipeline.training.train", "train a model on a training parquet"),
     "evaluate": ("pipeline.evaluation.evaluate", "score trained models on a test parquet"),

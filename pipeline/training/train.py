@@ -29,6 +29,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--train", default="data/train.parquet", help="augmented training table")
     parser.add_argument("--test", default="data/test.parquet", help="complete held-out table, scored every eval_every epochs")
     parser.add_argument("--out-dir", default="models")
+    parser.add_argument("--out", help="with a single seed: write the checkpoint here instead of <out-dir>/seed_<n>.pt")
     parser.add_argument("--live-dir", default="dvclive")
     parser.add_argument("--seed", type=int, action="append", help="train only these seeds (default: train.seeds)")
 
@@ -38,7 +39,7 @@ def _init_worker(counter) -> None:
     _progress = counter
 
 
-def train_one(seed: int, params_path: str, train_path: str, test_path: str, out_dir: str, live_dir: str) -> dict:
+def train_one(seed: int, params_path: str, train_path: str, test_path: str, out: str, live_dir: str) -> dict:
     from dvclive import Live
 
     prm = P.load(params_path)
@@ -65,7 +66,7 @@ def train_one(seed: int, params_path: str, train_path: str, test_path: str, out_
         logs = fit(model, inputs, targets, prm.train, seed, on_epoch)
     seconds = time.perf_counter() - t0
     scores = score_all(predictor(model), test, masks)
-    save_checkpoint(Path(out_dir) / f"seed_{seed}.pt", model, {
+    save_checkpoint(out, model, {
         "seed": seed, "params": prm.raw, "train_cases": prm.train_cases,
         "final_loss": logs["loss"], "train_seconds": seconds, "heldout": scores})
     return {"seed": seed, "seconds": seconds, "loss": logs["loss"]}
@@ -82,7 +83,10 @@ def run(args) -> int:
     log.info("params %s: model %s, train %s, cases %s", prm.source, prm.model, prm.raw.get("train"), prm.train_cases)
     log.info("seeds %s on %d process(es)", seeds, min(prm.train.jobs, len(seeds)))
     jobs = min(prm.train.jobs, len(seeds))
-    todo = [(s, prm.source, args.train, args.test, args.out_dir, args.live_dir) for s in seeds]
+    if args.out and len(seeds) != 1:
+        raise P.ParamError("train.seeds", f"--out names one checkpoint, but {len(seeds)} seeds are listed", prm.source)
+    outs = [args.out] if args.out else [str(Path(args.out_dir) / f"seed_{s}.pt") for s in seeds]
+    todo = [(s, prm.source, args.train, args.test, o, args.live_dir) for s, o in zip(seeds, outs)]
     ctx = mp.get_context("spawn")
     counter = ctx.Value("l", 0)
     total = prm.train.epochs * len(seeds)
