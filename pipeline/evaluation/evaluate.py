@@ -14,8 +14,10 @@ import numpy as np
 
 from pipeline import params as P
 from pipeline.dataset import tables
+from pipeline import layout
+from pipeline.dataset.normalisation import Normalisation, physical_errors
 from pipeline.errors import DataError
-from pipeline.evaluation.metrics import SCORES, score_all, summarise
+from pipeline.evaluation.metrics import SCORES, predict_cases, score_all, summarise
 from pipeline.io import write_json, write_text
 from pipeline.models import load_checkpoint
 from pipeline.training.loop import predictor
@@ -29,6 +31,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--models", default="models", help="a folder of seed_<n>.pt, or one .pt file")
     parser.add_argument("--metrics", default="reports/metrics.json")
     parser.add_argument("--table", default="reports/table.md")
+    parser.add_argument("--normalisation", help="normalisation.json of the dataset: errors in degrees, pixels, deg/s too")
 
 
 def checkpoints(where) -> list[Path]:
@@ -50,6 +53,21 @@ def row_sets(rows: np.ndarray, meta: dict, window) -> dict[str, np.ndarray]:
         if len(rows) > start:
             sets[f"rows_{start}_{min(stop, len(rows)) - 1}"] = np.arange(start, min(stop, len(rows)))
     return sets
+
+
+# physical units only where they mean something: joints, vision, motor commands
+PHYSICAL = ("q", "v", "u")
+PHYSICAL_CASES = {"complete": "complete", "partial": "vision_only"}
+
+
+def physical(preds: dict[str, np.ndarray], truth: np.ndarray, norm: Normalisation) -> dict[str, dict]:
+    """MAE and RMSE in physical units per modality, for complete and vision-only input."""
+    out = {}
+    for tag, case in PHYSICAL_CASES.items():
+        for m in PHYSICAL:
+            cols = layout.columns_of([m])
+            out[f"{tag}.{m}"] = {"unit": norm.units[cols[0]], **physical_errors(preds[case], truth, norm, cols)}
+    return out
 
 
 def fmt(s: dict) -> str:
@@ -76,6 +94,15 @@ def markdown(result: dict) -> str:
         for name in ("forward_model", "inverse_model", "imitation"):
             s = by_name[name]
             lines.append(f"| {s.label} | {s.case} | {', '.join(s.on)} | {fmt(block['summary'][name])} | {s.paper:.2f} |")
+        if "physical" in block:
+            lines += ["", "**In physical units** (mean absolute error; RMSE in brackets; median over seeds). "
+                      "The paper: joints 1.29 / 2.24 deg, vision 1.85 px, motor 2.16 / 2.89 deg/s "
+                      "(complete / vision only).", "",
+                      "| modality | unit | complete | vision only |", "|---|---|---|---|"]
+            ph = block["physical"]
+            for m in PHYSICAL:
+                c, v = ph[f"complete.{m}"], ph[f"partial.{m}"]
+                lines.append(f"| {m} | {c['unit']} | {c['mae']:.2f} ({c['rmse']:.2f}) | {v['mae']:.2f} ({v['rmse']:.2f}) |")
         met = sum(block["summary"][s.name]["median"] <= s.paper for s in SCORES)
         lines += ["", f"Medians at or below the paper's: {met} of {len(SCORES)}.", ""]
     return "\n".join(lines)
@@ -85,16 +112,21 @@ def run(args) -> int:
     prm = P.load(args.params)
     rows, _, meta = tables.read_complete(args.test)
     sets = row_sets(rows, meta, prm.evaluate.window)
+    norm = Normalisation.load(args.normalisation) if args.normalisation else None
     paths = checkpoints(args.models)
     per_seed: dict[str, dict[str, list[float]]] = {k: {s.name: [] for s in SCORES} for k in sets}
+    units: dict[str, list[dict]] = {k: [] for k in sets}
     seeds = []
     for path in paths:
         model, payload = load_checkpoint(path)
         seeds.append(payload.get("seed"))
         predict = predictor(model)
         for set_name, idx in sets.items():
-            for name, value in score_all(predict, rows[idx], prm.case_masks).items():
+            preds = predict_cases(predict, rows[idx], prm.case_masks)
+            for name, value in score_all(predict, rows[idx], prm.case_masks, preds).items():
                 per_seed[set_name][name].append(value)
+            if norm is not None:
+                units[set_name].append(physical(preds, rows[idx], norm))
     result = {"test": {"path": str(args.test), **meta}, "seeds": seeds, "checkpoints": [str(p) for p in paths],
               "paper": {s.name: s.paper for s in SCORES}, "scores": {}}
     for set_name, idx in sets.items():
@@ -103,6 +135,11 @@ def run(args) -> int:
             "summary": {name: summarise(v) for name, v in per_seed[set_name].items()},
             "per_seed": per_seed[set_name],
         }
+        if norm is not None:
+            result["scores"][set_name]["physical"] = {
+                key: {"unit": units[set_name][0][key]["unit"],
+                      **{e: float(np.median([u[key][e] for u in units[set_name]])) for e in ("mae", "rmse")}}
+                for key in units[set_name][0]}
     write_json(args.metrics, result)
     table = "\n".join([f"# {Path(args.models).name}: scores on {args.test}", "", markdown(result)])
     write_text(args.table, table)

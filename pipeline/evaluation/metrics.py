@@ -48,13 +48,19 @@ def mse_percent(pred: np.ndarray, truth: np.ndarray, columns=None) -> float:
     return float(np.mean((pred - truth) ** 2) / 4.0 * 100.0)
 
 
-def score_all(predict, truth: np.ndarray, cases: dict[str, np.ndarray]) -> dict[str, float]:
-    """The 13 scores. ``predict(masked_rows) -> mean rows``; ``cases`` maps the paper's case
-    names to boolean masks over the 28 columns; ``truth`` holds complete rows."""
+def predict_cases(predict, truth: np.ndarray, cases: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The prediction for each of the paper's input cases built from complete rows."""
     missing = [c for c in PAPER_CASES if c not in cases]
     if missing:
         raise KeyError(f"cases {missing} are needed to score the paper's tables")
-    preds = {c: predict(layout.apply_mask(truth, cases[c])) for c in {s.case for s in SCORES}}
+    return {c: predict(layout.apply_mask(truth, cases[c])) for c in PAPER_CASES}
+
+
+def score_all(predict, truth: np.ndarray, cases: dict[str, np.ndarray], preds=None) -> dict[str, float]:
+    """The 13 scores. ``predict(masked_rows) -> mean rows``; ``cases`` maps the paper's case
+    names to boolean masks over the 28 columns; ``truth`` holds complete rows. ``preds``:
+    the output of predict_cases, if already computed."""
+    preds = predict_cases(predict, truth, cases) if preds is None else preds
     return {s.name: mse_percent(preds[s.case], truth, layout.columns_of(s.on)) for s in SCORES}
 
 

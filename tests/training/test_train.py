@@ -1,5 +1,7 @@
 import json
 
+import pytest
+
 import numpy as np
 import torch
 
@@ -76,3 +78,29 @@ def test_the_study_stages_end_to_end(tmp_path):
     assert s["n"] == 2 and s["q1"] <= s["median"] <= s["q3"]
     text = table.read_text()
     assert "| q |" in text and "forward model" in text and "paper" in text
+
+
+def test_evaluate_reports_physical_units(tmp_path):
+    from pipeline.dataset.normalisation import Normalisation
+
+    rows = synthetic_rows(120)
+    params = small_params(tmp_path, write_mat(tmp_path / "train.mat", paired_mat(rows)), epochs=2)
+    d = tmp_path / "data"
+    assert main(["prepare", "--params", str(params), "--out-dir", str(d)]) == 0
+    assert main(["train", "--params", str(params), "--train", str(d / "train.parquet"), "--test",
+                 str(d / "test.parquet"), "--out", str(tmp_path / "m.pt"), "--live-dir", str(tmp_path / "live")]) == 0
+    lo, hi = np.full(28, -1.0), np.full(28, 1.0)
+    lo[:8], hi[:8] = -60.0, 60.0  # joints: half range 60 degrees
+    norm_path = tmp_path / "norm.json"
+    Normalisation(lo, hi, tuple(__import__("pipeline").layout.UNITS)).save(norm_path)
+    metrics = tmp_path / "metrics.json"
+    assert main(["evaluate", "--params", str(params), "--test", str(d / "test.parquet"), "--models",
+                 str(tmp_path / "m.pt"), "--normalisation", str(norm_path), "--metrics", str(metrics),
+                 "--table", str(tmp_path / "t.md")]) == 0
+    result = json.loads(metrics.read_text())["scores"]["all"]
+    q = result["physical"]["complete.q"]
+    assert q["unit"] == "deg"
+    # MSE% = rmse_scaled^2 / 4 * 100, and degrees = scaled x 60
+    rmse_scaled = np.sqrt(result["summary"]["reconstruction_complete.q"]["median"] * 4 / 100)
+    assert q["rmse"] == pytest.approx(60 * rmse_scaled, rel=1e-3)
+    assert "In physical units" in (tmp_path / "t.md").read_text()
