@@ -1,0 +1,1 @@
+"""Perception: the hand tracker and the `track` stage (MCAP -> frames.parquet)."""

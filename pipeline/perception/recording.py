@@ -1,0 +1,195 @@
+"""Reading a babbling MCAP for the track stage, checking what it holds.
+
+A truncated file (no summary), a missing topic or a topic with another schema is a
+DataError naming the file and the topic, found before any work is done. Images are decoded
+lazily, one eye at a time (``iter_images``); every other signal is read at once
+(``read_signals``) into arrays over the samples, keyed by log time.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from mcap.reader import make_reader
+
+from pipeline.capture.reading import decoders
+from pipeline.errors import DataError
+from pipeline.layout import JOINTS
+
+EYES = ("left", "right")
+SIDE = {"left": "L", "right": "R"}
+
+# topic -> schema name the capture writes (docs/simulation.md)
+SCHEMAS = {
+    "/joint_states": "foxglove.JointStates",
+    "/joint_commands": "icub_mvae.JointCommand",
+    "/camera/left/image": "foxglove.CompressedImage",
+    "/camera/right/image": "foxglove.CompressedImage",
+    "/touch": "icub_mvae.Touch",
+    "/piano/keys": "icub_mvae.PianoKeys",
+    "/midi": "icub_mvae.MidiEvent",
+    "/ground_truth/hand": "icub_mvae.HandGroundTruth",
+}
+OPTIONAL = {"/midi"}  # a short capture may never sound a note; the keys say what sounds
+
+
+def image_topic(eye: str) -> str:
+    return f"/camera/{eye}/image"
+
+
+def check(path, topics=None) -> dict:
+    """The file's summary checked against SCHEMAS: {topic: message count}, metadata by name."""
+    topics = list(SCHEMAS) if topics is None else list(topics)
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f, decoder_factories=decoders())
+            summary = reader.get_summary()
+            if summary is None:
+                raise DataError(path, "no summary section: the file is truncated or was not finished")
+            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    except FileNotFoundError:
+        raise DataError(path, "no such file") from None
+    except DataError:
+        raise
+    except Exception as exc:  # the mcap reader raises several types on a damaged file
+        raise DataError(path, f"not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+    found = {c.topic: c for c in summary.channels.values()}
+    counts = dict((summary.statistics.channel_message_counts if summary.statistics else {}) or {})
+    out = {}
+    for topic in topics:
+        if topic not in found:
+            if topic in OPTIONAL:
+                out[topic] = 0
+                continue
+            raise DataError(path, f"topic '{topic}' is missing", column=topic)
+        ch = found[topic]
+        schema = summary.schemas.get(ch.schema_id)
+        name = schema.name if schema else "(none)"
+        if name != SCHEMAS[topic]:
+            raise DataError(path, f"topic '{topic}' has schema '{name}', expected '{SCHEMAS[topic]}'", column=topic)
+        out[topic] = counts.get(ch.id, 0)
+    return {"counts": out, "metadata": metadata}
+
+
+def _iter(path, topics):
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f, decoder_factories=decoders())
+            for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics, log_time_order=True):
+                yield channel.topic, message.log_time, decoded
+    except DataError:
+        raise
+    except Exception as exc:
+        raise DataError(path, f"cannot read topics {topics} ({type(exc).__name__}: {exc})") from None
+
+
+def iter_images(path, eye: str):
+    """(log time ns, BGR image 240 x 320 x 3) of one eye, in time order."""
+    topic = image_topic(eye)
+    for _, t, msg in _iter(path, [topic]):
+        img = cv2.imdecode(np.frombuffer(msg.data, np.uint8), cv2.IMREAD_COLOR)
+        if img is None:
+            raise DataError(path, f"topic '{topic}': image at {t} ns does not decode (format {msg.format!r})",
+                            column=topic)
+        yield t, img
+
+
+def _field(path, topic, t, msg, key):
+    try:
+        return msg[key]
+    except (KeyError, TypeError):
+        raise DataError(path, f"topic '{topic}': message at {t} ns lacks field '{key}'", column=topic) from None
+
+
+@dataclass
+class Signals:
+    """Per-sample signals (one row per /joint_states message), physical units."""
+
+    time_ns: np.ndarray  # int64
+    q_deg: np.ndarray  # N x 4, layout.JOINTS order
+    u_deg_s: np.ndarray  # N x 4
+    cycle: np.ndarray  # int
+    phase: np.ndarray
+    touch_mean: np.ndarray
+    note: np.ndarray  # MIDI note sounding (the latest started), -1 silent
+    notes_sounding: np.ndarray  # how many notes sound at once
+    truth: dict  # eye -> dict(u, v, in_view, hand_pixels) arrays; for scoring only
+    dropped: int  # samples without every signal
+
+
+def read_signals(path) -> Signals:
+    topics = ["/joint_states", "/joint_commands", "/touch", "/piano/keys", "/midi", "/ground_truth/hand"]
+    by: dict[str, dict[int, object]] = {t: {} for t in topics}
+    midi = []
+    for topic, t, msg in _iter(path, topics):
+        if topic == "/midi":
+            midi.append((t, _field(path, topic, t, msg, "event"), _field(path, topic, t, msg, "note")))
+        else:
+            by[topic][t] = msg
+    times = sorted(by["/joint_states"])
+    keep = [t for t in times if all(t in by[k] for k in topics if k != "/midi")]
+    dropped = len(times) - len(keep)
+    n = len(keep)
+    q = np.full((n, 4), np.nan)
+    u = np.full((n, 4), np.nan)
+    cycle = np.zeros(n, dtype=np.int64)
+    phase = np.zeros(n)
+    tmean = np.zeros(n)
+    note = np.full(n, -1, dtype=np.int64)
+    n_sounding = np.zeros(n, dtype=np.int64)
+    truth = {e: {"u": np.full(n, np.nan), "v": np.full(n, np.nan), "in_view": np.zeros(n, bool),
+                 "hand_pixels": np.zeros(n, dtype=np.int64)} for e in EYES}
+    started: dict[int, int] = {}  # note -> log time of its latest note_on
+    mi = 0
+    midi.sort()
+    for i, t in enumerate(keep):
+        js = by["/joint_states"][t]
+        names = [j.name for j in js.joints]
+        for k, joint in enumerate(JOINTS):
+            if joint not in names:
+                raise DataError(path, f"topic '/joint_states': message at {t} ns has no joint '{joint}'",
+                                column="/joint_states")
+            q[i, k] = math.degrees(js.joints[names.index(joint)].position)
+        cmd = by["/joint_commands"][t]
+        cnames = list(_field(path, "/joint_commands", t, cmd, "names"))
+        vel = _field(path, "/joint_commands", t, cmd, "velocity_deg_s")
+        for k, joint in enumerate(JOINTS):
+            if joint not in cnames:
+                raise DataError(path, f"topic '/joint_commands': message at {t} ns has no joint '{joint}'",
+                                column="/joint_commands")
+            u[i, k] = float(vel[cnames.index(joint)])
+        cycle[i] = int(_field(path, "/joint_commands", t, cmd, "cycle"))
+        phase[i] = float(_field(path, "/joint_commands", t, cmd, "phase"))
+        tmean[i] = float(_field(path, "/touch", t, by["/touch"][t], "mean"))
+        while mi < len(midi) and midi[mi][0] <= t:
+            if midi[mi][1] == "note_on":
+                started[int(midi[mi][2])] = midi[mi][0]
+            mi += 1
+        sounding = [int(s) for s in _field(path, "/piano/keys", t, by["/piano/keys"][t], "sounding")]
+        n_sounding[i] = len(sounding)
+        if sounding:  # several at once: the one struck last, as a MIDI monophonic voice would
+            note[i] = max(sounding, key=lambda s: (started.get(s, -1), s))
+        gt = by["/ground_truth/hand"][t]
+        for e in EYES:
+            g = _field(path, "/ground_truth/hand", t, gt, e)
+            truth[e]["u"][i] = float(_field(path, "/ground_truth/hand", t, g, "u"))
+            truth[e]["v"][i] = float(_field(path, "/ground_truth/hand", t, g, "v"))
+            truth[e]["in_view"][i] = bool(_field(path, "/ground_truth/hand", t, g, "in_view"))
+            truth[e]["hand_pixels"][i] = int(_field(path, "/ground_truth/hand", t, g, "hand_pixels"))
+    return Signals(np.array(keep, dtype=np.int64), q, u, cycle, phase, tmean, note, n_sounding, truth, dropped)
+
+
+def babble_info(metadata: dict) -> dict:
+    """sample_rate and keyboard notes from the capture's `babble` metadata record."""
+    rec = metadata.get("babble", {})
+    try:
+        params = json.loads(rec.get("params", "{}"))
+        keyboard = json.loads(rec.get("keyboard", "{}"))
+    except json.JSONDecodeError:
+        params, keyboard = {}, {}
+    return {"sample_rate": params.get("sample_rate"), "notes": keyboard.get("notes"),
+            "seed": params.get("seed"), "samples": params.get("samples")}

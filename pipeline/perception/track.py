@@ -1,0 +1,158 @@
+"""`track`: babbling MCAP -> data/processed/frames.parquet (+ meta/) and tracking metrics.
+
+Each eye is tracked in its own process (the eyes are independent). The ground truth is read
+only to fill the ``v_true`` columns and to score the tracker; the tracker never sees it.
+Everything is computed before anything is written, so a bad input leaves no output.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.dataset import frames as F
+from pipeline.errors import DataError
+from pipeline.io import sha256, write_json
+from pipeline.perception import config as C, recording as R, scoring
+from pipeline.perception.hand import HandTracker
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--params", default="params.yaml", help="params file with a track: section")
+    parser.add_argument("--input", default="data/raw/babbling.mcap", help="babbling recording (MCAP)")
+    parser.add_argument("--frames", default="data/processed/frames.parquet", help="per-sample table written")
+    parser.add_argument("--meta-dir", default="data/processed/meta", help="info.json and stats.json written here")
+    parser.add_argument("--metrics", default="reports/metrics/tracking.json", help="tracker scores written")
+
+
+def track_eye(path: str, eye: str, cfg: C.TrackConfig, position: int = 0, progress: bool = True) -> dict:
+    """Track the hand through one eye's images: arrays keyed by log time order."""
+    import cv2
+    from tqdm import tqdm
+
+    cv2.setNumThreads(1)  # one process per eye already fills the cores
+    tracker = HandTracker(cfg)
+    out = {k: [] for k in ("time_ns", "x", "y", "lost", "edge", "pixels", "fx", "fy", "redetected")}
+    for t, img in tqdm(R.iter_images(path, eye), desc=f"track {eye}", unit="frame", position=position,
+                       disable=not progress, mininterval=2.0):
+        o = tracker.update(img)
+        for k, v in (("time_ns", t), ("x", o.x), ("y", o.y), ("lost", o.lost), ("edge", o.edge),
+                     ("pixels", o.pixels), ("fx", o.feature_x), ("fy", o.feature_y), ("redetected", o.redetected)):
+            out[k].append(v)
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def track_eyes(path, cfg: C.TrackConfig, progress: bool = True) -> dict:
+    path = str(path)
+    if cfg.workers == 1:
+        return {eye: track_eye(path, eye, cfg, i, progress) for i, eye in enumerate(R.EYES)}
+    ctx = multiprocessing.get_context("spawn")  # no forked OpenCV/pyarrow state
+    with ProcessPoolExecutor(max_workers=min(cfg.workers, len(R.EYES)), mp_context=ctx) as pool:
+        futures = {eye: pool.submit(track_eye, path, eye, cfg, i, progress) for i, eye in enumerate(R.EYES)}
+        return {eye: f.result() for eye, f in futures.items()}
+
+
+def _align(path, eye: str, tracked: dict, times: np.ndarray) -> dict:
+    """The eye's results at the signal samples' times; a sample without an image is lost."""
+    idx = {int(t): i for i, t in enumerate(tracked["time_ns"])}
+    missing = [t for t in times if int(t) not in idx]
+    if len(missing) == len(times):
+        raise DataError(path, f"topic '{R.image_topic(eye)}' has no image at any sample time", column=R.image_topic(eye))
+    n = len(times)
+    out = {"x": np.full(n, np.nan), "y": np.full(n, np.nan), "fx": np.full(n, np.nan), "fy": np.full(n, np.nan),
+           "lost": np.ones(n, bool), "edge": np.zeros(n, bool), "pixels": np.zeros(n, np.int64),
+           "redetected": np.zeros(n, bool)}
+    for j, t in enumerate(times):
+        i = idx.get(int(t))
+        if i is None:
+            continue
+        for k in out:
+            out[k][j] = tracked[k][i]
+    out["missing_images"] = len(missing)
+    return out
+
+
+def build_frames(sig: R.Signals, eyes: dict, cfg: C.TrackConfig, fps: float):
+    """The frames DataFrame from the signals and both eyes' tracks."""
+    n = len(sig.time_ns)
+    use_features = cfg.point == "features"
+    v = np.stack([eyes[e]["fx" if use_features else "x"] if ax == 0 else eyes[e]["fy" if use_features else "y"]
+                  for e in R.EYES for ax in (0, 1)], axis=1)
+    lost = np.stack([eyes[e]["lost"] | (use_features & ~np.isfinite(eyes[e]["fx"])) for e in R.EYES], axis=1)
+    v[np.repeat(lost, 2, axis=1)] = np.nan  # never a stale or zero position
+    values = {
+        "sample": np.rint(sig.time_ns * fps / 1e9).astype(np.int64),
+        "time": sig.time_ns / 1e9,
+        "cycle": sig.cycle, "phase": sig.phase,
+        "q": sig.q_deg, "v": v,
+        "v_true": np.stack([sig.truth[e][k] for e in R.EYES for k in ("u", "v")], axis=1),
+        "v_features": np.stack([eyes[e][k] for e in R.EYES for k in ("fx", "fy")], axis=1),
+        "lost": lost, "edge": np.stack([eyes[e]["edge"] for e in R.EYES], axis=1),
+        "in_view": np.stack([sig.truth[e]["in_view"] for e in R.EYES], axis=1),
+        "hand_pixels": np.stack([eyes[e]["pixels"] for e in R.EYES], axis=1),
+        "p": (sig.touch_mean > cfg.touch_threshold).astype(np.int64),
+        "touch_mean": sig.touch_mean,
+        "s": sig.note, "u": sig.u_deg_s,
+    }
+    assert all(len(np.asarray(a)) == n for a in values.values())
+    return F.to_frame(values)
+
+
+def run(args) -> int:
+    cfg = C.load(args.params)
+    log.info("track params: %s", cfg)
+    path = Path(args.input)
+    checked = R.check(path)
+    babble = R.babble_info(checked["metadata"])
+    fps = float(babble["sample_rate"] or 4.0)
+    t0 = time.perf_counter()
+    sig = R.read_signals(path)
+    if len(sig.time_ns) == 0:
+        raise DataError(path, "no sample holds every signal (joint states, commands, touch, keys, ground truth)")
+    if (sig.note >= 0).any() and babble["notes"] and not set(sig.note[sig.note >= 0]) <= set(babble["notes"]):
+        raise DataError(path, "a sounding note is not one of the keyboard's notes", column="/piano/keys")
+    tracked = track_eyes(path, cfg)
+    eyes = {e: _align(path, e, tracked[e], sig.time_ns) for e in R.EYES}
+    seconds = time.perf_counter() - t0
+    df = build_frames(sig, eyes, cfg, fps)
+
+    metrics = scoring.score({e: (eyes[e]["x"] if cfg.point == "centroid" else eyes[e]["fx"],
+                                 eyes[e]["y"] if cfg.point == "centroid" else eyes[e]["fy"],
+                                 df[f"lost.{R.SIDE[e]}"].to_numpy(), eyes[e]["edge"],
+                                 eyes[e]["fx"], eyes[e]["fy"], sig.truth[e]) for e in R.EYES})
+    metrics["point"] = cfg.point
+    metrics["frames"] = len(df)
+    metrics["redetections"] = {e: int(eyes[e]["redetected"].sum()) for e in R.EYES}
+    metrics["seconds"] = round(seconds, 2)
+    metrics["frames_per_second"] = round(2 * len(df) / seconds, 1)
+
+    meta = F.info(len(df), fps,
+                  source={"path": str(path), "sha256": sha256(path), "seed": babble["seed"]},
+                  keyboard_notes=babble["notes"],
+                  highest_note=max(babble["notes"]) if babble["notes"] else None,
+                  touch_threshold=cfg.touch_threshold, tracked_point=cfg.point,
+                  samples_dropped=sig.dropped,
+                  missing_images={e: eyes[e]["missing_images"] for e in R.EYES},
+                  several_notes_sounding=int((sig.notes_sounding > 1).sum()))
+    F.write(args.frames, args.meta_dir, df, meta)
+    write_json(args.metrics, metrics)
+    o = metrics["overall"]
+    log.info("tracked %d samples x 2 eyes in %.1f s (%.0f frames/s)", len(df), seconds, metrics["frames_per_second"])
+    for e in (*R.EYES, "overall"):
+        m = metrics[e]
+        log.info("%-7s median %.2f px, p95 %.2f px, lost in view %.2f%% (%d of %d); inside the image: "
+                 "median %.2f, p95 %.2f", e, m["median_px"], m["p95_px"], 100 * m["lost_in_view"],
+                 m["frames_lost_in_view"], m["frames_in_view"], m["inside"]["median_px"], m["inside"]["p95_px"])
+    if not metrics["meets_targets"]:
+        log.warning("tracking misses its targets (median <= %.1f px, p95 <= %.1f px, < %.0f%% lost): "
+                    "median %.2f, p95 %.2f, lost %.2f%% (see docs/perception.md)", scoring.TARGETS["median_px"],
+                    scoring.TARGETS["p95_px"], 100 * scoring.TARGETS["lost_in_view"], o["median_px"], o["p95_px"],
+                    100 * o["lost_in_view"])
+    return 0
