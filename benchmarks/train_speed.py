@@ -30,7 +30,20 @@ from pipeline.dataset import tables  # noqa: E402
 from pipeline.dataset.prepare import run as prepare  # noqa: E402
 from pipeline.evaluation.metrics import SCORES, score_all  # noqa: E402
 from pipeline.models import build_model  # noqa: E402
+from pipeline.models.inference import frozen  # noqa: E402
 from pipeline.training.loop import fit, predictor  # noqa: E402
+
+
+def median_seconds(f, x, calls: int) -> float:
+    with torch.inference_mode():
+        for _ in range(50):
+            f(x)
+        times = []
+        for _ in range(calls):
+            t = time.perf_counter()
+            f(x)
+            times.append(time.perf_counter() - t)
+    return statistics.median(times)
 
 
 def main() -> int:
@@ -77,26 +90,15 @@ def main() -> int:
     print(f"training time: {clock['train']:.1f} s for {prm.train.epochs} epochs")
     print("all 13 at or below the paper's medians: " + (f"at {reached:.1f} s of training" if reached is not None else "not reached"))
 
-    # latency: one sample per call (a control loop), and 1000 at once
+    # latency: one sample per call (a control loop), and 1000 at once; eager and frozen
     model.eval()
     torch.set_num_threads(1)
     one = torch.as_tensor(test[:1])
     batch = torch.as_tensor(np.resize(test, (1000, test.shape[1])))
-    with torch.inference_mode():
-        for _ in range(100):
-            model(one)
-        times = []
-        for _ in range(1000):
-            t = time.perf_counter()
-            model(one)
-            times.append(time.perf_counter() - t)
-        tb = []
-        for _ in range(20):
-            t = time.perf_counter()
-            model(batch)
-            tb.append(time.perf_counter() - t)
-    print(f"latency, 1 sample: median {statistics.median(times) * 1e6:.1f} us over 1000 calls (target <= 100 us)")
-    print(f"latency, 1000 samples at once: median {statistics.median(tb) * 1e3:.2f} ms over 20 calls")
+    for label, f in (("eager", model), ("frozen TorchScript", frozen(model))):
+        print(f"latency ({label}), 1 sample: median {median_seconds(f, one, 1000) * 1e6:.1f} us over 1000 calls "
+              "(target <= 100 us)")
+        print(f"latency ({label}), 1000 samples at once: median {median_seconds(f, batch, 20) * 1e3:.2f} ms over 20 calls")
     return 0
 
 

@@ -9,6 +9,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+from pipeline.layout import MISSING
 from pipeline.models.losses import mvae_loss
 from pipeline.params import Train
 
@@ -61,7 +62,11 @@ def fit(model: torch.nn.Module, inputs: np.ndarray, targets: np.ndarray, cfg: Tr
             for g in opt.param_groups:
                 g["lr"] = lr_at(cfg, epoch + i / steps)
             idx = perm[i * bs:(i + 1) * bs]
-            loss, parts = mvae_loss(model(x[idx]), y[idx], kl_weight, cfg.nll_beta)
+            xb = x[idx]
+            if cfg.input_noise:
+                # jitter the observed values only; a missing flag stays exactly -2
+                xb = xb + cfg.input_noise * torch.randn(xb.shape, generator=gen) * (xb != MISSING)
+            loss, parts = mvae_loss(model(xb), y[idx], kl_weight, cfg.nll_beta)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
