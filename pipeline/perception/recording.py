@@ -56,7 +56,7 @@ def check(path, topics=None) -> dict:
     except DataError:
         raise
     except Exception as exc:  # the mcap reader raises several types on a damaged file
-        raise DataError(path, f"not a readable MCAP file ({type(exc).__name__}: {exc})") from None
+        raise DataError(path, f"not a readable MCAP file, truncated or damaged ({type(exc).__name__}: {exc})") from None
     found = {c.topic: c for c in summary.channels.values()}
     counts = dict((summary.statistics.channel_message_counts if summary.statistics else {}) or {})
     out = {}

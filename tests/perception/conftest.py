@@ -1,0 +1,34 @@
+"""A short real capture per session (tens of samples), tracked once, shared by the tests."""
+
+from __future__ import annotations
+
+import pytest
+
+from pipeline.capture.config import from_dict
+from pipeline.capture.record import capture_to
+
+SHORT = {"samples": 40, "seed": 0}
+
+
+@pytest.fixture(scope="session")
+def short_mcap(tmp_path_factory):
+    path = tmp_path_factory.mktemp("perception") / "babbling.mcap"
+    capture_to(from_dict(SHORT), path)
+    return path
+
+
+@pytest.fixture(scope="session")
+def tracked(short_mcap, tmp_path_factory):
+    """Run the track stage on the short capture: (paths dict, exit code)."""
+    import argparse
+
+    from pipeline.perception import track
+
+    out = tmp_path_factory.mktemp("tracked")
+    params = out / "params.yaml"
+    params.write_text("track:\n  workers: 1\n")
+    args = argparse.Namespace(params=str(params), input=str(short_mcap), frames=str(out / "frames.parquet"),
+                              meta_dir=str(out / "meta"), metrics=str(out / "tracking.json"))
+    rc = track.run(args)
+    return {"dir": out, "frames": out / "frames.parquet", "meta": out / "meta",
+            "metrics": out / "tracking.json", "params": params, "mcap": short_mcap}, rc

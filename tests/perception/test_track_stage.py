@@ -1,0 +1,138 @@
+"""The track stage on a short real capture: frames table, meta files, scores, bad inputs."""
+
+import json
+
+import numpy as np
+import pytest
+
+from pipeline.dataset import frames as F
+from pipeline.errors import DataError, ParamError
+from pipeline.layout import JOINTS, VISION
+from pipeline.perception import config as C, recording as R
+
+
+def test_stage_writes_frames_meta_and_metrics(tracked):
+    paths, rc = tracked
+    assert rc == 0
+    df, meta = F.read(paths["frames"])
+    assert len(df) == 40 and meta["total_frames"] == 40 and meta["fps"] == 4.0
+    assert [f"q.{j}" for j in JOINTS] == F.columns("q") and [f"v.{c}" for c in VISION] == F.columns("v")
+    info = json.loads((paths["meta"] / "info.json").read_text())
+    stats = json.loads((paths["meta"] / "stats.json").read_text())
+    assert set(info["features"]) == set(F.FEATURES) == set(stats)
+    assert info["features"]["q"]["unit"] == "deg" and info["features"]["v"]["shape"] == [4]
+    assert stats["q"]["count"] == [40] * 4
+    assert np.array_equal(df["sample.index"], np.arange(40))
+    assert set(np.unique(df["p.touch"])) <= {0, 1}
+    assert ((df["s.sound"] == -1) | df["s.sound"].isin(meta["keyboard_notes"])).all()
+
+
+def test_lost_frames_have_no_position(tracked):
+    df, _ = F.read(tracked[0]["frames"])
+    for side, (x, y) in (("L", ("v.x_L", "v.y_L")), ("R", ("v.x_R", "v.y_R"))):
+        lost = df[f"lost.{side}"].to_numpy()
+        assert np.isnan(df.loc[lost, x]).all() and np.isfinite(df.loc[~lost, x]).all()
+
+
+def test_short_capture_scored_against_ground_truth(tracked):
+    m = json.loads(tracked[0]["metrics"].read_text())
+    for eye in ("left", "right", "overall"):
+        assert m[eye]["lost_in_view"] < 0.02
+        # the visible-pixel centroid vs the mesh centroid: the forearm hides the wrist end in
+        # these first seconds, so the two differ by several px (docs/perception.md)
+        assert m[eye]["median_px"] < 12 and m[eye]["p95_px"] < 16
+    assert m["overall"]["frames_in_view"] > 60
+
+
+def test_tracker_finds_every_visible_hand_pixel(tracked):
+    """The renderer's own count of hand pixels (segmentation) against the tracker's."""
+    df, _ = F.read(tracked[0]["frames"])
+    sig = R.read_signals(tracked[0]["mcap"])
+    for eye in R.EYES:
+        found = df[f"hand_pixels.{R.SIDE[eye]}"].to_numpy()
+        truth = sig.truth[eye]["hand_pixels"]
+        ok = truth > 100
+        assert ok.sum() > 30
+        assert np.all(np.abs(found[ok] / truth[ok] - 1) < 0.05)
+
+
+def test_track_params_are_validated(tmp_path):
+    p = tmp_path / "params.yaml"
+    p.write_text("track:\n  lk_window: 20\n")
+    with pytest.raises(ParamError, match="track.lk_window"):
+        C.load(p)
+    p.write_text("track:\n  colour: red\n")
+    with pytest.raises(ParamError, match="track.colour"):
+        C.load(p)
+    p.write_text("track:\n  point: corners\n")
+    with pytest.raises(ParamError, match="track.point"):
+        C.load(p)
+
+
+def _run(tracked, mcap, tmp_path):
+    import argparse
+
+    from pipeline.perception import track
+
+    args = argparse.Namespace(params=str(tracked[0]["params"]), input=str(mcap), frames=str(tmp_path / "f.parquet"),
+                              meta_dir=str(tmp_path / "meta"), metrics=str(tmp_path / "m.json"))
+    return track.run(args)
+
+
+def test_truncated_mcap_is_a_data_error_and_writes_nothing(tracked, tmp_path):
+    data = tracked[0]["mcap"].read_bytes()
+    bad = tmp_path / "cut.mcap"
+    bad.write_bytes(data[: len(data) // 2])
+    with pytest.raises(DataError, match="cut.mcap.*truncated"):
+        _run(tracked, bad, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cut.mcap"]
+
+
+def _rewrite(src, dst, drop=None, rename_schema=None):
+    """Copy an MCAP without one topic, or with one topic's schema renamed."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with open(src, "rb") as f, open(dst, "wb") as g:
+        reader = make_reader(f)
+        w = Writer(g)
+        w.start()
+        schemas, channels = {}, {}
+        for schema, channel, message in reader.iter_messages():
+            if channel.topic == drop:
+                continue
+            if channel.id not in channels:
+                name = rename_schema[1] if rename_schema and channel.topic == rename_schema[0] else schema.name
+                key = (name, schema.id)
+                if key not in schemas:
+                    schemas[key] = w.register_schema(name, schema.encoding, schema.data)
+                channels[channel.id] = w.register_channel(channel.topic, channel.message_encoding, schemas[key])
+            w.add_message(channels[channel.id], message.log_time, message.data, message.publish_time)
+        w.finish()
+
+
+def test_missing_topic_names_it(tracked, tmp_path):
+    bad = tmp_path / "no_touch.mcap"
+    _rewrite(tracked[0]["mcap"], bad, drop="/touch")
+    with pytest.raises(DataError, match="'/touch' is missing") as e:
+        R.check(bad)
+    assert e.value.column == "/touch"
+
+
+def test_wrong_schema_names_the_topic(tracked, tmp_path):
+    bad = tmp_path / "schema.mcap"
+    _rewrite(tracked[0]["mcap"], bad, rename_schema=("/camera/left/image", "foxglove.RawImage"))
+    with pytest.raises(DataError, match="/camera/left/image.*foxglove.RawImage"):
+        _run(tracked, bad, tmp_path)
+    assert not (tmp_path / "f.parquet").exists() and not (tmp_path / "m.json").exists()
+
+
+def test_frames_with_a_missing_column_name_it(tracked, tmp_path):
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(tracked[0]["frames"]).drop(["u.elbow"])
+    bad = tmp_path / "frames.parquet"
+    pq.write_table(t, bad)
+    with pytest.raises(DataError, match="u.elbow") as e:
+        F.read(bad)
+    assert e.value.column == "u.elbow"
