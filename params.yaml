@@ -59,3 +59,30 @@ train:
 
 evaluate:
   window: [100, 1100]
+
+# --- track: hand tracking and the frames table (pipeline/perception/config.py) ----------
+track:
+  touch_threshold: 0.01  # on the mean taxel activation: touch = mean > threshold
+  max_chroma: 4          # hand colour: grey, max(RGB) - min(RGB) <= this
+  min_value: 50          # ... and max(RGB) in [min_value, max_value]
+  max_value: 250
+  min_pixels: 30         # smaller grey blobs are not the hand
+  max_corners: 40        # goodFeaturesToTrack in the hand window
+  corner_quality: 0.01
+  corner_distance: 3     # px
+  reseed_below: 12       # re-seed corners when fewer survive
+  lk_window: 21          # px, pyramidal Lucas-Kanade
+  lk_levels: 3
+  fb_threshold: 1.0      # px, forward-backward check
+  window_margin: 8       # px around the hand blob
+  point: centroid        # v = centroid of the hand's pixels in the window; features = mean of the tracked corners (paper)
+  workers: 2             # one process per eye
+
+# --- dataset: frames -> normalised, split, augmented train/test (pipeline/dataset/build.py)
+dataset:
+  test_fraction: 0.2     # share of the pairs held out for testing, in (0, 1)
+  blocks: 5              # contiguous blocks of time; the last test_fraction of each is test
+  gap: 4                 # samples dropped between a training and a test pair (no shared or adjacent sample)
+  highest_note: 76       # s = note / highest_note (the authors': 72, their highest note); our keyboard tops at E5 = 76
+  drop_edge: false       # true: also drop pairs whose hand touches an image border
+  cases: null            # augmentation cases; null = every case with train: true
