@@ -1,5 +1,13 @@
 """The one face every model has: masked 28-vector in, mean and log-variance of the complete
-28-vector out (plus the latent's mean and log-variance where the model has one)."""
+28-vector out (plus the latent's mean and log-variance where the model has one).
+
+A model is an ``nn.Module`` with:
+- ``name`` (its key in ``pipeline.models.MODELS``) and ``config`` (a dataclass with
+  ``to_dict`` / ``from_dict``, enough to rebuild it from a checkpoint);
+- ``forward(x: N x 28, -2 = missing) -> ModelOutput``;
+- ``loss(out, target, kl_weight, nll_beta) -> (scalar, dict of logged parts)``, where the
+  target is the complete 28-vector (a model may ignore the arguments it has no use for).
+Training, evaluation, prediction and control use nothing else."""
 
 from __future__ import annotations
 

@@ -19,6 +19,7 @@ from torch import nn
 
 from pipeline import layout
 from pipeline.models.base import ModelOutput
+from pipeline.models.losses import mvae_loss
 
 ACTIVATIONS = {"relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "tanh": nn.Tanh}
 
@@ -142,3 +143,7 @@ class MVAE(nn.Module):
             z = z_mean + torch.randn_like(z_mean) * torch.exp(0.5 * z_log_var)
         h = self.decoders(self.shared_decoder(z))
         return ModelOutput(self.x_mean(h), self._log_var(self.x_var(h)), z_mean, z_log_var)
+
+    def loss(self, out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta: float):
+        """(total, parts for logging): what the training loop minimises."""
+        return mvae_loss(out, target, kl_weight, nll_beta)

@@ -10,7 +10,6 @@ import numpy as np
 import torch
 
 from pipeline.layout import MISSING
-from pipeline.models.losses import mvae_loss
 from pipeline.params import Train
 
 
@@ -59,14 +58,16 @@ def fit(model: torch.nn.Module, inputs: np.ndarray, targets: np.ndarray, cfg: Tr
         perm = torch.randperm(n, generator=gen)
         total = 0.0
         for i in range(steps):
+            lr = lr_at(cfg, epoch + i / steps)
             for g in opt.param_groups:
-                g["lr"] = lr_at(cfg, epoch + i / steps)
+                g["lr"] = lr
             idx = perm[i * bs:(i + 1) * bs]
             xb = x[idx]
             if cfg.input_noise:
                 # jitter the observed values only; a missing flag stays exactly -2
-                xb = xb + cfg.input_noise * torch.randn(xb.shape, generator=gen) * (xb != MISSING)
-            loss, parts = mvae_loss(model(xb), y[idx], kl_weight, cfg.nll_beta)
+                sigma = cfg.input_noise * (lr / cfg.lr if cfg.input_noise_schedule == "lr" else 1.0)
+                xb = xb + sigma * torch.randn(xb.shape, generator=gen) * (xb != MISSING)
+            loss, parts = model.loss(model(xb), y[idx], kl_weight, cfg.nll_beta)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()

@@ -29,16 +29,19 @@ model:
   name: mvae
   activation: elu        # the paper: relu; its 2-unit touch/sound layers die at our learning rate
   sample_latent: false   # the authors sample z while training; the mean trains faster and scores better
-  init: authors
+  init: torch            # PyTorch's default; the authors' narrow uniform trains slower (docs/departures.md)
 
 train:
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
   jobs: 2
-  epochs: 400
+  epochs: 800
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
   nll_beta: 1.0          # 0 is the paper's plain Gaussian NLL (see docs/departures.md)
+  weight_decay: 0.0
+  input_noise: 0.05      # denoising: jitter on the observed inputs, decaying with the learning rate
+  input_noise_schedule: lr
   kl:
     schedule: constant   # the paper: beta = 0; the authors' code: linear, start 1, end 0, epochs 1000
     start: 0.0

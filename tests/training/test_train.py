@@ -104,3 +104,30 @@ def test_evaluate_reports_physical_units(tmp_path):
     rmse_scaled = np.sqrt(result["summary"]["reconstruction_complete.q"]["median"] * 4 / 100)
     assert q["rmse"] == pytest.approx(60 * rmse_scaled, rel=1e-3)
     assert "In physical units" in (tmp_path / "t.md").read_text()
+
+
+def test_input_noise_jitters_observed_values_but_never_the_missing_flag():
+    x, y = _data(60)
+    seen = []
+
+    class Spy(torch.nn.Module):
+        def __init__(self, inner):
+            super().__init__()
+            self.inner = inner
+
+        def forward(self, batch):
+            seen.append(batch.detach().clone())
+            return self.inner(batch)
+
+        def loss(self, *args):
+            return self.inner.loss(*args)
+
+    model = Spy(build_model({"name": "mvae", "activation": "elu"}, seed=0))
+    fit(model, x, y, Train(epochs=1, batch_size=len(x), input_noise=0.05), seed=0)
+    batch = seen[0]
+    flags = batch == -2.0
+    assert flags.sum() == (x == -2.0).sum()  # the flags are all there, exactly -2
+    observed = batch[~flags]
+    clean = torch.as_tensor(np.sort(x[x != -2.0]))
+    assert not torch.allclose(torch.sort(observed).values, clean)  # the rest moved
+    assert (torch.sort(observed).values - clean).abs().max() < 0.5
