@@ -136,3 +136,31 @@ def test_frames_with_a_missing_column_name_it(tracked, tmp_path):
     with pytest.raises(DataError, match="u.elbow") as e:
         F.read(bad)
     assert e.value.column == "u.elbow"
+
+
+def test_tracked_point_is_the_visible_hand_centroid(tracked):
+    """Replay samples of the short capture in the render model: the tracked position is the
+    centroid of the hand link's pixels in the renderer's segmentation, to a pixel."""
+    from pipeline.capture.config import from_dict
+    from pipeline.capture.record import scene_config
+    from pipeline.simulation import cameras
+    from pipeline.simulation.scene import View
+
+    df, _ = F.read(tracked[0]["frames"])
+    keys = [m["depression_m"] for _, _, m in R._iter(tracked[0]["mcap"], ["/piano/keys"])]
+    view = View(scene_config(from_dict({})))
+    errs = []
+    try:
+        for i in range(0, len(df), 4):
+            q = np.radians(df.loc[i, [f"q.{j}" for j in JOINTS]].to_numpy(float))
+            view.set_state([*q, 0.0, 0.0, 0.0], [-d for d in keys[i]])
+            for eye in R.EYES:
+                s = R.SIDE[eye]
+                _, seg = cameras.render(view.eyes[eye], view.client)
+                ys, xs = np.nonzero(cameras.link_mask(seg, view.robot.id, view.robot.hand))
+                if len(xs) > 100 and not df.loc[i, f"lost.{s}"]:
+                    errs.append(np.hypot(df.loc[i, f"v.x_{s}"] - xs.mean(), df.loc[i, f"v.y_{s}"] - ys.mean()))
+    finally:
+        view.close()
+    assert len(errs) >= 15
+    assert np.median(errs) < 0.5 and np.max(errs) < 1.5
