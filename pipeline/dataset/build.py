@@ -143,11 +143,11 @@ def run(args) -> int:
     sig = signals(df, cfg.highest_note, args.frames)
     lost = df[F.columns("lost")].to_numpy(bool).any(1)
     bad = lost | (df[F.columns("edge")].to_numpy(bool).any(1) if cfg.drop_edge else False)
-    sample = df["sample.index"].to_numpy(np.int64)
+    sample = df["sample"].to_numpy(np.int64)
     if (np.diff(sample) <= 0).any():
         r = int(np.argmax(np.diff(sample) <= 0)) + 1
-        raise DataError(args.frames, "samples are not in increasing order", row=r, column="sample.index")
-    k, why = pair_index(sample, df["time.s"].to_numpy(np.float64), bad, fps)
+        raise DataError(args.frames, "samples are not in increasing order", row=r, column="sample")
+    k, why = pair_index(sample, df["time"].to_numpy(np.float64), bad, fps)
     if cfg.drop_edge:
         why["dropped_lost_or_edge"] = why.pop("dropped_lost")
     if len(k) < 2:

@@ -29,12 +29,13 @@ def _cols(prefix: str, names) -> list[str]:
     return [f"{prefix}.{n}" for n in names]
 
 
-# feature -> (dtype, axis names, unit, description); the column of axis n is "<feature>.<n>"
+# feature -> (dtype, axis names, unit, description); the column of axis n is "<feature>.<n>",
+# a scalar feature (no axis names) is the one column "<feature>"
 FEATURES: dict[str, tuple[str, tuple[str, ...], str, str]] = {
-    "sample": ("int64", ("index",), "", "sample number in the recording (k: t_k = k / fps)"),
-    "time": ("float64", ("s",), "s", "log time of the sample, simulated seconds from the start"),
-    "cycle": ("int64", ("index",), "", "babbling cycle the sample belongs to"),
-    "phase": ("float64", ("fraction",), "", "phase within the babbling cycle, 0-1"),
+    "sample": ("int64", (), "", "sample number in the recording (k: t_k = k / fps)"),
+    "time": ("float64", (), "s", "log time of the sample, simulated seconds from the start"),
+    "cycle": ("int64", (), "", "babbling cycle the sample belongs to"),
+    "phase": ("float64", (), "", "phase within the babbling cycle, 0-1"),
     "q": ("float64", layout.SIGNALS["q"][0], "deg", "joint positions (encoders)"),
     "v": ("float64", layout.SIGNALS["v"][0], "px", "hand in the eyes, tracked (NaN when lost)"),
     "v_true": ("float64", layout.SIGNALS["v"][0], "px", "hand-mesh centroid projected (ground truth; scoring only)"),
@@ -44,21 +45,22 @@ FEATURES: dict[str, tuple[str, tuple[str, ...], str, str]] = {
     "in_view": ("bool", EYE_SIDES, "", "ground truth: the hand centre projects inside the image"),
     "hand_pixels": ("int64", EYE_SIDES, "px", "hand pixels found by the tracker in its window"),
     "p": ("int64", layout.SIGNALS["p"][0], "binary", "touch: 1 when the mean taxel activation > threshold, else 0"),
-    "touch_mean": ("float64", ("mean",), "", "mean of the 60 taxel activations (0-1)"),
+    "touch_mean": ("float64", (), "", "mean of the 60 taxel activations (0-1)"),
     "s": ("int64", layout.SIGNALS["s"][0], "midi", "MIDI note sounding (the latest struck), -1 when silent"),
     "u": ("float64", layout.SIGNALS["u"][0], "deg/s", "joint velocity commands sent (u_t)"),
 }
 
 
 def columns(feature: str) -> list[str]:
-    return _cols(feature, FEATURES[feature][1])
+    names = FEATURES[feature][1]
+    return _cols(feature, names) if names else [feature]
 
 
 ALL_COLUMNS = [c for f in FEATURES for c in columns(f)]
 
 
 def info(n_rows: int, fps: float, **extra) -> dict:
-    feats = {name: {"dtype": dt, "shape": [len(names)], "names": list(names), "unit": unit,
+    feats = {name: {"dtype": dt, "shape": [max(len(names), 1)], "names": list(names) or None, "unit": unit,
                     "columns": columns(name), "description": desc}
              for name, (dt, names, unit, desc) in FEATURES.items()}
     return {"codebase": "pipeline.dataset.frames", "total_frames": int(n_rows), "fps": float(fps),
@@ -88,8 +90,8 @@ def to_frame(values: dict[str, np.ndarray]) -> pd.DataFrame:
     for name, (dt, names, _, _) in FEATURES.items():
         a = np.asarray(values[name])
         a = a.reshape(len(a), -1)
-        if a.shape[1] != len(names):
-            raise ValueError(f"feature {name}: {a.shape[1]} columns, expected {len(names)}")
+        if a.shape[1] != max(len(names), 1):
+            raise ValueError(f"feature {name}: {a.shape[1]} columns, expected {max(len(names), 1)}")
         for col, v in zip(columns(name), a.T):
             data[col] = v.astype(dt)
     return pd.DataFrame(data)

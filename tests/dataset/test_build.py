@@ -60,7 +60,7 @@ def run_stage(tmp_path, frames_path, **dataset):
 def test_pairs_skip_gaps_and_lost_frames():
     df = synthetic_frames(50, lost=(10,), gap_after=30)
     bad = df[F.columns("lost")].to_numpy(bool).any(1)
-    k, why = build.pair_index(df["sample.index"].to_numpy(), df["time.s"].to_numpy(), bad, 4.0)
+    k, why = build.pair_index(df["sample"].to_numpy(), df["time"].to_numpy(), bad, 4.0)
     assert 10 not in k and 11 not in k  # (9, 10) and (10, 11) hold the lost frame
     assert 31 not in k  # rows 30 and 31 are 11 samples apart
     assert why == {"candidates": 49, "kept": 46, "dropped_gap": 1, "dropped_lost": 2}

@@ -22,7 +22,7 @@ def test_stage_writes_frames_meta_and_metrics(tracked):
     assert set(info["features"]) == set(F.FEATURES) == set(stats)
     assert info["features"]["q"]["unit"] == "deg" and info["features"]["v"]["shape"] == [4]
     assert stats["q"]["count"] == [40] * 4
-    assert np.array_equal(df["sample.index"], np.arange(40))
+    assert np.array_equal(df["sample"], np.arange(40))
     assert set(np.unique(df["p.touch"])) <= {0, 1}
     assert ((df["s.sound"] == -1) | df["s.sound"].isin(meta["keyboard_notes"])).all()
 
@@ -164,3 +164,16 @@ def test_tracked_point_is_the_visible_hand_centroid(tracked):
         view.close()
     assert len(errs) >= 15
     assert np.median(errs) < 0.5 and np.max(errs) < 1.5
+
+
+def test_cli_reports_a_bad_recording_without_a_traceback(tracked, tmp_path, capsys):
+    from pipeline.cli import main
+
+    bad = tmp_path / "empty.mcap"
+    bad.write_bytes(b"")
+    rc = main(["track", "--params", str(tracked[0]["params"]), "--input", str(bad),
+               "--frames", str(tmp_path / "f.parquet"), "--meta-dir", str(tmp_path / "meta"),
+               "--metrics", str(tmp_path / "m.json")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "empty.mcap" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.mcap"]
