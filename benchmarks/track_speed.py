@@ -62,7 +62,7 @@ def main() -> None:
                 continue
             edge[eye].append(o.edge)
             ys, xs = np.nonzero(mask)
-            err_vis[eye].append(np.hypot(o.x - xs.mean(), o.y - ys.mean()))
+            err_vis[eye].append(np.hypot(o.x - (xs.mean() + 0.5), o.y - (ys.mean() + 0.5)))
             err_gt[eye].append(np.hypot(o.x - sig.truth[eye]["u"][i], o.y - sig.truth[eye]["v"][i]))
     view.close()
     pool = lambda d, eye: np.concatenate([d[e] for e in R.EYES]) if eye == "overall" else np.array(d[eye])

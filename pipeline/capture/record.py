@@ -125,8 +125,12 @@ def _write_sample(rec, cfg, eyes, t_ns, state, shot) -> None:
     hand = {"frame_id": "world", "position_m": [round(float(x), 6) for x in gt["position"]]}
     for name in eyes:
         u, vv, depth, seen = gt[name]
+        vis_u, vis_v = shot[name]["visible"]
         hand[name] = {"u": round(float(u), 4), "v": round(float(vv), 4), "depth_m": round(depth, 6),
-                      "in_view": bool(seen), "hand_pixels": shot[name]["hand_pixels"]}
+                      "in_view": bool(seen), "hand_pixels": shot[name]["hand_pixels"],
+                      # centroid of the hand's visible pixels (renderer's segmentation); null if none
+                      "visible_u": None if np.isnan(vis_u) else round(vis_u, 4),
+                      "visible_v": None if np.isnan(vis_v) else round(vis_v, 4)}
     rec.json("/ground_truth/hand", hand, t_ns)
 
 

@@ -51,8 +51,8 @@ def snapshot(view: View, joints, keys, fmt: str, quality: int, eyes=EYES) -> dic
     view.set_state(joints, keys)
     out = {"ground_truth": view.ground_truth()}
     for eye in eyes:
-        rgb, hand_px = view.look(eye)
-        out[eye] = {"data": encode(rgb, fmt, quality), "hand_pixels": hand_px}
+        rgb, hand_px, visible = view.look(eye)
+        out[eye] = {"data": encode(rgb, fmt, quality), "hand_pixels": hand_px, "visible": visible}
     return out
 
 

@@ -134,7 +134,10 @@ class HandTracker:
         self.prev_gray = gray
         self.prev_pts = pts.reshape(-1, 1, 2).astype(np.float32) if len(pts) else None
         self.prev_centre = np.array([cx, cy])
-        return Observation(cx, cy, False, edge, int(region.sum()), int(len(pts)), fx, fy, redetected)
+        # OpenCV puts pixel centres at whole numbers; the calibration (cx = 160 for 320 columns)
+        # and the exact projection measure from the image's edge, where a centre is at i + 0.5
+        return Observation(cx + 0.5, cy + 0.5, False, edge, int(region.sum()), int(len(pts)),
+                           fx + 0.5, fy + 0.5, redetected)
 
 
 def track_sequence(frames, cfg: TrackConfig) -> list[Observation]:

@@ -142,7 +142,8 @@ def read_signals(path) -> Signals:
     note = np.full(n, -1, dtype=np.int64)
     n_sounding = np.zeros(n, dtype=np.int64)
     truth = {e: {"u": np.full(n, np.nan), "v": np.full(n, np.nan), "in_view": np.zeros(n, bool),
-                 "hand_pixels": np.zeros(n, dtype=np.int64)} for e in EYES}
+                 "hand_pixels": np.zeros(n, dtype=np.int64),
+                 "visible_u": np.full(n, np.nan), "visible_v": np.full(n, np.nan)} for e in EYES}
     started: dict[int, int] = {}  # note -> log time of its latest note_on
     mi = 0
     midi.sort()
@@ -180,6 +181,9 @@ def read_signals(path) -> Signals:
             truth[e]["v"][i] = float(_field(path, "/ground_truth/hand", t, g, "v"))
             truth[e]["in_view"][i] = bool(_field(path, "/ground_truth/hand", t, g, "in_view"))
             truth[e]["hand_pixels"][i] = int(_field(path, "/ground_truth/hand", t, g, "hand_pixels"))
+            for k in ("visible_u", "visible_v"):  # null when no hand pixel is in the image
+                value = g.get(k)
+                truth[e][k][i] = np.nan if value is None else float(value)
     return Signals(np.array(keep, dtype=np.int64), q, u, cycle, phase, tmean, note, n_sounding, truth, dropped)
 
 

@@ -1,9 +1,15 @@
 """Scoring the tracker against the capture's ground truth (the only reader of it).
 
-The reference is the exact projection of the hand mesh's centroid; the tracker reports the
-centroid of the hand's *visible* pixels, which differs from it wherever the forearm or the
-image border hides part of the hand. Errors are therefore given over every frame in view,
-and over the frames whose hand blob does not touch the border (``inside``).
+Two references, both in the ground-truth topic:
+- ``visible``: the centroid of the hand's visible pixels in the renderer's own segmentation,
+  i.e. where the hand is *as seen*. This is what a tracker of the image can measure, and what
+  the targets are checked against.
+- ``mesh_centroid``: the exact projection of the hand mesh's centroid. It differs from what
+  is seen wherever the forearm or the image border hides part of the hand, so its errors
+  measure that difference as much as the tracker.
+For each, errors are given over every frame in view and over the frames whose hand blob does
+not touch the border (``inside``); the paper's own point, the mean of the tracked corners, is
+scored too (``feature_mean``).
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 TARGETS = {"median_px": 1.5, "p95_px": 4.0, "lost_in_view": 0.02}
+REFERENCES = {"visible": ("visible_u", "visible_v"), "mesh_centroid": ("u", "v")}
 
 
 def _stats(err: np.ndarray) -> dict:
@@ -26,27 +33,34 @@ def score_eye(x, y, lost, edge, fx, fy, truth: dict) -> tuple[dict, dict]:
     lost = np.asarray(lost, bool)
     edge = np.asarray(edge, bool)
     ok = in_view & ~lost
-    err = np.hypot(np.asarray(x) - truth["u"], np.asarray(y) - truth["v"])
-    ferr = np.hypot(np.asarray(fx) - truth["u"], np.asarray(fy) - truth["v"])
-    fok = ok & np.isfinite(ferr)
-    raw = {"err": err[ok], "err_inside": err[ok & ~edge], "ferr": ferr[fok], "in_view": int(in_view.sum()),
-           "lost_in_view": int((lost & in_view).sum()), "found_out_of_view": int((~lost & ~in_view).sum()),
-           "out_of_view": int((~in_view).sum()), "edge": int((ok & edge).sum())}
+    raw = {"in_view": int(in_view.sum()), "lost_in_view": int((lost & in_view).sum()),
+           "found_out_of_view": int((~lost & ~in_view).sum()), "out_of_view": int((~in_view).sum()),
+           "edge": int((ok & edge).sum())}
+    for ref, (ku, kv) in REFERENCES.items():
+        u, v = np.asarray(truth[ku], float), np.asarray(truth[kv], float)
+        err = np.hypot(np.asarray(x) - u, np.asarray(y) - v)
+        ferr = np.hypot(np.asarray(fx) - u, np.asarray(fy) - v)
+        has = ok & np.isfinite(u)
+        raw[f"{ref}.err"] = err[has]
+        raw[f"{ref}.err_inside"] = err[has & ~edge]
+        raw[f"{ref}.ferr"] = ferr[has & np.isfinite(ferr)]
     return _summary(raw), raw
 
 
 def _summary(raw: dict) -> dict:
-    return {
-        **_stats(raw["err"]),
+    out = {
         "lost_in_view": raw["lost_in_view"] / raw["in_view"] if raw["in_view"] else None,
         "frames_in_view": raw["in_view"],
         "frames_lost_in_view": raw["lost_in_view"],
         "frames_out_of_view": raw["out_of_view"],
         "found_out_of_view": raw["found_out_of_view"],  # hand pixels still show past the centroid's view
         "edge_share": raw["edge"] / max(raw["in_view"] - raw["lost_in_view"], 1),
-        "inside": _stats(raw["err_inside"]),  # blob not touching the image border
-        "feature_mean": _stats(raw["ferr"]),  # the paper's point: mean of the tracked corners
     }
+    for ref in REFERENCES:
+        out[ref] = {**_stats(raw[f"{ref}.err"]),
+                    "inside": _stats(raw[f"{ref}.err_inside"]),  # blob not touching the image border
+                    "feature_mean": _stats(raw[f"{ref}.ferr"])}  # the paper's point: mean of the corners
+    return out
 
 
 def score(per_eye: dict) -> dict:
@@ -59,7 +73,8 @@ def score(per_eye: dict) -> dict:
                   else sum(r[k] for r in raws)) for k in raws[0]}
     out["overall"] = _summary(pooled)
     o = out["overall"]
-    out["targets"] = TARGETS
-    out["meets_targets"] = bool(o["median_px"] is not None and o["median_px"] <= TARGETS["median_px"]
-                                and o["p95_px"] <= TARGETS["p95_px"] and o["lost_in_view"] < TARGETS["lost_in_view"])
+    vis = o["visible"]
+    out["targets"] = {**TARGETS, "reference": "visible"}
+    out["meets_targets"] = bool(vis["median_px"] is not None and vis["median_px"] <= TARGETS["median_px"]
+                                and vis["p95_px"] <= TARGETS["p95_px"] and o["lost_in_view"] < TARGETS["lost_in_view"])
     return out

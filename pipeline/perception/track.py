@@ -147,12 +147,13 @@ def run(args) -> int:
     log.info("tracked %d samples x 2 eyes in %.1f s (%.0f frames/s)", len(df), seconds, metrics["frames_per_second"])
     for e in (*R.EYES, "overall"):
         m = metrics[e]
-        log.info("%-7s median %.2f px, p95 %.2f px, lost in view %.2f%% (%d of %d); inside the image: "
-                 "median %.2f, p95 %.2f", e, m["median_px"], m["p95_px"], 100 * m["lost_in_view"],
-                 m["frames_lost_in_view"], m["frames_in_view"], m["inside"]["median_px"], m["inside"]["p95_px"])
+        vis, mesh = m["visible"], m["mesh_centroid"]
+        log.info("%-7s lost in view %.2f%% (%d of %d); vs visible centroid: median %.2f px, p95 %.2f px; "
+                 "vs mesh centroid: median %.2f, p95 %.2f", e, 100 * m["lost_in_view"], m["frames_lost_in_view"],
+                 m["frames_in_view"], vis["median_px"], vis["p95_px"], mesh["median_px"], mesh["p95_px"])
     if not metrics["meets_targets"]:
         log.warning("tracking misses its targets (median <= %.1f px, p95 <= %.1f px, < %.0f%% lost): "
                     "median %.2f, p95 %.2f, lost %.2f%% (see docs/perception.md)", scoring.TARGETS["median_px"],
-                    scoring.TARGETS["p95_px"], 100 * scoring.TARGETS["lost_in_view"], o["median_px"], o["p95_px"],
-                    100 * o["lost_in_view"])
+                    scoring.TARGETS["p95_px"], 100 * scoring.TARGETS["lost_in_view"], o["visible"]["median_px"],
+                    o["visible"]["p95_px"], 100 * o["lost_in_view"])
     return 0

@@ -72,10 +72,19 @@ class View:
         return pos + rot @ self.hand_point
 
     def look(self, name: str):
-        """One eye's image (H x W x 3 RGB) and the number of hand pixels in it."""
+        """One eye's image (H x W x 3 RGB), the number of hand pixels in it, and the centroid
+        (u, v) of those pixels (NaN when none): where the hand is *as seen*, with the parts
+        hidden by the forearm or cut by the image border left out."""
         rgb, seg = cameras.render(self.eyes[name], self.client)
-        hand_px = int(cameras.link_mask(seg, self.robot.id, self.robot.hand).sum())
-        return rgb, hand_px
+        mask = cameras.link_mask(seg, self.robot.id, self.robot.hand)
+        hand_px = int(mask.sum())
+        if hand_px:
+            rows, cols = np.nonzero(mask)
+            # pixel centres, in the same convention as the exact projection (0 = left/top edge)
+            visible = (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
+        else:
+            visible = (float("nan"), float("nan"))
+        return rgb, hand_px, visible
 
     def ground_truth(self) -> dict:
         """Hand centre (world, m) and, per eye, its exact pixel, depth and whether in view."""

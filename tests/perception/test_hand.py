@@ -29,7 +29,7 @@ def scene(cx: float, cy: float, angle: float = 0.0, occluder: bool = True) -> tu
         cv2.rectangle(img, (int(cx) - 8, int(cy) + 14), (int(cx) + 30, H), (30, 30, 140), -1)
     visible = hand_mask(img, TrackConfig())
     ys, xs = np.nonzero(visible)
-    return img, (xs.mean(), ys.mean())
+    return img, (xs.mean() + 0.5, ys.mean() + 0.5)  # pixel centres, measured from the edge
 
 
 def test_hand_mask_keeps_grey_and_nothing_else():

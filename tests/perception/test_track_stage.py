@@ -38,10 +38,12 @@ def test_short_capture_scored_against_ground_truth(tracked):
     m = json.loads(tracked[0]["metrics"].read_text())
     for eye in ("left", "right", "overall"):
         assert m[eye]["lost_in_view"] < 0.02
-        # the visible-pixel centroid vs the mesh centroid: the forearm hides the wrist end in
-        # these first seconds, so the two differ by several px (docs/perception.md)
-        assert m[eye]["median_px"] < 12 and m[eye]["p95_px"] < 16
-    assert m["overall"]["frames_in_view"] > 60
+        # against the hand as seen (the renderer's visible-pixel centroid): the targets
+        assert m[eye]["visible"]["median_px"] <= 1.5 and m[eye]["visible"]["p95_px"] <= 4.0
+        # against the mesh centroid: the forearm hides the wrist end in these first seconds,
+        # so the two differ by several px (docs/perception.md)
+        assert m[eye]["mesh_centroid"]["median_px"] < 12 and m[eye]["mesh_centroid"]["p95_px"] < 16
+    assert m["overall"]["frames_in_view"] > 60 and m["meets_targets"]
 
 
 def test_tracker_finds_every_visible_hand_pixel(tracked):
@@ -159,7 +161,7 @@ def test_tracked_point_is_the_visible_hand_centroid(tracked):
                 _, seg = cameras.render(view.eyes[eye], view.client)
                 ys, xs = np.nonzero(cameras.link_mask(seg, view.robot.id, view.robot.hand))
                 if len(xs) > 100 and not df.loc[i, f"lost.{s}"]:
-                    errs.append(np.hypot(df.loc[i, f"v.x_{s}"] - xs.mean(), df.loc[i, f"v.y_{s}"] - ys.mean()))
+                    errs.append(np.hypot(df.loc[i, f"v.x_{s}"] - (xs.mean() + 0.5), df.loc[i, f"v.y_{s}"] - (ys.mean() + 0.5)))
     finally:
         view.close()
     assert len(errs) >= 15
