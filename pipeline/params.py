@@ -146,6 +146,9 @@ class Train:
     weight_decay: float = 0.0  # AdamW's decoupled weight decay; 0 is the paper's Adam
     input_noise: float = 0.0  # std of Gaussian noise on the present inputs (not the -2 flags), per batch
     input_noise_schedule: str = "constant"  # or "lr": the std follows the learning rate's decay to 0
+    # denoising by zeroing: each present input value (never a -2 flag) set to 0 with this
+    # probability, per batch (the paper's vanilla VAE and Droniou baselines: 0.3)
+    input_dropout: float = 0.0
     kl: KLWeight = field(default_factory=KLWeight)
     eval_every: int = 50  # epochs between held-out scores in dvclive
     threads: int = 1  # torch threads per process
@@ -214,6 +217,7 @@ def load(path) -> Params:
     require(t.lr_schedule in ("cosine", "constant"), "train.lr_schedule", "expected 'cosine' or 'constant'", path)
     require(t.input_noise >= 0, "train.input_noise", "expected a number >= 0", path)
     require(t.input_noise_schedule in ("constant", "lr"), "train.input_noise_schedule", "expected 'constant' or 'lr'", path)
+    require(0 <= t.input_dropout < 1, "train.input_dropout", "expected a number in [0, 1)", path)
     require(t.weight_decay >= 0, "train.weight_decay", "expected a number >= 0", path)
     require(0 <= t.nll_beta <= 1, "train.nll_beta", "expected a number in [0, 1]", path)
     require(len(t.seeds) > 0, "train.seeds", "expected a non-empty list of integers", path)

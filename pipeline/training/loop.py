@@ -25,6 +25,12 @@ def lr_at(cfg: Train, epoch: float) -> float:
     return cfg.lr * 0.5 * (1 + math.cos(math.pi * min(epoch / cfg.epochs, 1.0)))
 
 
+def drop_inputs(xb: torch.Tensor, p: float, gen: torch.Generator) -> torch.Tensor:
+    """Each present value set to 0 with probability p; the -2 flags stay as they are."""
+    drop = (torch.rand(xb.shape, generator=gen) < p) & (xb != MISSING)
+    return torch.where(drop, torch.zeros_like(xb), xb)
+
+
 def predictor(model: torch.nn.Module) -> Callable[[np.ndarray], np.ndarray]:
     """Masked rows (numpy) -> predicted mean rows, from the latent mean (no sampling)."""
 
@@ -67,6 +73,8 @@ def fit(model: torch.nn.Module, inputs: np.ndarray, targets: np.ndarray, cfg: Tr
                 # jitter the observed values only; a missing flag stays exactly -2
                 sigma = cfg.input_noise * (lr / cfg.lr if cfg.input_noise_schedule == "lr" else 1.0)
                 xb = xb + sigma * torch.randn(xb.shape, generator=gen) * (xb != MISSING)
+            if cfg.input_dropout:
+                xb = drop_inputs(xb, cfg.input_dropout, gen)
             loss, parts = model.loss(model(xb), y[idx], kl_weight, cfg.nll_beta)
             opt.zero_grad(set_to_none=True)
             loss.backward()
