@@ -10,10 +10,23 @@ from pathlib import Path
 import torch
 
 from pipeline.errors import DataError, ParamError
+from pipeline.models.droniou import Droniou, DroniouConfig
+from pipeline.models.ffnets import FFNets, FFNetsConfig
+from pipeline.models.mopoe import MoPoE, MoPoEConfig
 from pipeline.models.mvae import MVAE, MVAEConfig
+from pipeline.models.poe import PoE, PoEConfig
+from pipeline.models.vae import VAE, VAEConfig
 
 # name -> (model class, config class)
-MODELS = {"mvae": (MVAE, MVAEConfig)}
+MODELS = {
+    "mvae": (MVAE, MVAEConfig),
+    # the paper's comparison (Section 4.6) and two product-of-experts models beyond it
+    "vae": (VAE, VAEConfig),
+    "droniou": (Droniou, DroniouConfig),
+    "ffnets": (FFNets, FFNetsConfig),
+    "poe": (PoE, PoEConfig),
+    "mopoe": (MoPoE, MoPoEConfig),
+}
 
 
 def _split(model_params: dict, source: str):
