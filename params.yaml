@@ -41,17 +41,20 @@ cases:
 model:
   name: mvae
   activation: elu        # the paper: relu (docs/departures.md)
-  sample_latent: false
-  init: authors
+  sample_latent: false   # the authors sample z while training
+  init: torch            # the authors: a narrow uniform
 
 train:
   seeds: [0]
   jobs: 1
-  epochs: 400
+  epochs: 800
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
-  nll_beta: 1.0
+  nll_beta: 1.0          # the paper: 0, the plain Gaussian NLL
+  weight_decay: 0.0
+  input_noise: 0.05      # denoising jitter on observed inputs, decaying with the lr
+  input_noise_schedule: lr
   kl:
     schedule: constant
     start: 0.0
