@@ -41,6 +41,9 @@ _eye_gt = {
         "depth_m": {**_num, "description": "distance along the optical axis"},
         "in_view": {"type": "boolean", "description": "in front of the eye and inside the image"},
         "hand_pixels": {"type": "integer", "description": "hand pixels drawn in this image (0 if hidden)"},
+        "visible_u": {"type": ["number", "null"],
+                      "description": "column of the centroid of the hand's visible pixels (null if none)"},
+        "visible_v": {"type": ["number", "null"], "description": "row of that centroid (null if none)"},
     },
 }
 _floats = lambda n, what: {"type": "array", "items": _num, "minItems": n, "maxItems": n, "description": what}
