@@ -1,0 +1,47 @@
+# Independent forward and inverse networks, missing inputs filled with the training mean
+# One model of the comparison (paper, Section 4.6 and Table 4) on the authors' real iCub data.
+# Same data, split and evaluation as ../params.yaml (the MVAE); paths are relative to this folder.
+# As ffnets.yaml, but a missing input is the training mean instead of -2 (beyond the paper).
+data:
+  train_mat: ../../../../shared/data/zambelli2019/final_database_train.mat
+  test_mat: null
+  holdout: 0.2
+  split_seed: 0
+
+cases:
+  complete:
+    present: [q_t, q_prev, v_t, v_prev, p_t, p_prev, s_t, s_prev, u_t, u_prev]
+    train: true
+  previous_only:
+    present: [q_prev, v_prev, p_prev, s_prev, u_prev]
+    train: false
+  imitation:
+    present: [q_prev, v_t, v_prev]
+    train: false
+  vision_only:
+    present: [v_t, v_prev]
+    train: false
+
+model:
+  name: ffnets
+  missing_inputs: mean
+
+train:
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+  jobs: 2
+  epochs: 800   # 800 x 1476 rows: the same samples seen as 200 epochs of the four cases
+  batch_size: 256
+  lr: 0.002
+  lr_schedule: cosine
+  nll_beta: 1.0
+  weight_decay: 0.0
+  input_noise: 0.05
+  input_noise_schedule: lr
+  input_dropout: 0.0
+  kl:
+    schedule: constant
+    start: 0.0
+  eval_every: 100
+
+evaluate:
+  window: [100, 1100]

@@ -1,0 +1,46 @@
+# Product-of-experts MVAE (Wu and Goodman 2018), beyond the paper
+# One model of the comparison (paper, Section 4.6 and Table 4) on the authors' real iCub data.
+# Same data, split and evaluation as ../params.yaml (the MVAE); paths are relative to this folder.
+# Trained as the MVAE: the four cases of Table 1; experts masked by the -2 flags.
+data:
+  train_mat: ../../../../shared/data/zambelli2019/final_database_train.mat
+  test_mat: null
+  holdout: 0.2
+  split_seed: 0
+
+cases:
+  complete:
+    present: [q_t, q_prev, v_t, v_prev, p_t, p_prev, s_t, s_prev, u_t, u_prev]
+    train: true
+  previous_only:
+    present: [q_prev, v_prev, p_prev, s_prev, u_prev]
+    train: true
+  imitation:
+    present: [q_prev, v_t, v_prev]
+    train: true
+  vision_only:
+    present: [v_t, v_prev]
+    train: true
+
+model:
+  name: poe
+
+train:
+  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+  jobs: 2
+  epochs: 200   # 200 x 5904 rows: the same samples seen as 800 epochs of the complete part alone
+  batch_size: 256
+  lr: 0.002
+  lr_schedule: cosine
+  nll_beta: 1.0
+  weight_decay: 0.0
+  input_noise: 0.05
+  input_noise_schedule: lr
+  input_dropout: 0.0
+  kl:
+    schedule: constant
+    start: 0.0
+  eval_every: 100
+
+evaluate:
+  window: [100, 1100]
