@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("pipeline.training.train", "train a model on a training parquet"),
     "evaluate": ("pipeline.evaluation.evaluate", "score trained models on a test parquet"),
     "reconstruct": ("pipeline.evaluation.reconstruct", "reconstruct N x 28 rows with a checkpoint"),
+    "compare": ("pipeline.evaluation.compare", "Table 4 (forward / inverse / imitation) of several models' metrics, the paper's numbers beside"),
 }
 
 

@@ -17,7 +17,10 @@ stages:
     deps:
       - data/train.parquet
       - data/test.parquet
-      - ../../pipeline/models
+      # the MVAE's own files: adding another model to the registry does not retrain it
+      - ../../pipeline/models/mvae.py
+      - ../../pipeline/models/base.py
+      - ../../pipeline/models/losses.py
       - ../../pipeline/training
     params:
       - model

@@ -34,13 +34,13 @@ model:
 train:
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
   jobs: 2
-  epochs: 800
+  epochs: 1000
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
   nll_beta: 1.0          # 0 is the paper's plain Gaussian NLL (see docs/departures.md)
   weight_decay: 0.0
-  input_noise: 0.05      # denoising: jitter on the observed inputs, decaying with the learning rate
+  input_noise: 0.08      # denoising: jitter on the observed inputs, decaying with the learning rate
   input_noise_schedule: lr
   kl:
     schedule: constant   # the paper: beta = 0; the authors' code: linear, start 1, end 0, epochs 1000

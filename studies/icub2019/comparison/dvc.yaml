@@ -66,7 +66,7 @@ stages:
             cache: false
   compare:
     cmd: >-
-      python -m pipeline.evaluation.compare
+      python -m pipeline compare
       --model mvae=../reports/metrics.json
       --model vae=runs/vae/reports/metrics.json
       --model vae_aug=runs/vae_aug/reports/metrics.json
