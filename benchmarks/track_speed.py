@@ -19,7 +19,6 @@ import numpy as np
 
 from pipeline.capture.config import from_dict
 from pipeline.capture.record import scene_config
-from pipeline.layout import JOINTS
 from pipeline.perception import recording as R
 from pipeline.perception.config import TrackConfig
 from pipeline.perception.hand import HandTracker

@@ -10,17 +10,15 @@ frames, left out). Column names derive from the layout: ``q.shoulder_pitch``, ``
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from pipeline import layout
 from pipeline.errors import DataError
-from pipeline.io import atomic_path, write_json
+from pipeline.dataset import tables
+from pipeline.io import write_json
 
 EYE_SIDES = ("L", "R")
 
@@ -99,11 +97,8 @@ def to_frame(values: dict[str, np.ndarray]) -> pd.DataFrame:
 
 def write(path, meta_dir, df: pd.DataFrame, meta: dict) -> None:
     """frames.parquet, meta/info.json and meta/stats.json, each written atomically."""
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"pipeline": json.dumps(meta).encode()})
     st = stats(df)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
+    tables.write_table(path, df, meta)
     meta_dir = Path(meta_dir)
     write_json(meta_dir / "info.json", meta)
     write_json(meta_dir / "stats.json", st)
@@ -111,21 +106,7 @@ def write(path, meta_dir, df: pd.DataFrame, meta: dict) -> None:
 
 def read(path) -> tuple[pd.DataFrame, dict]:
     """(frames, info); a missing column or a wrong kind of file is a DataError naming it."""
-    path = Path(path)
-    try:
-        pf = pq.ParquetFile(path)
-    except FileNotFoundError:
-        raise DataError(path, "no such file") from None
-    except Exception as exc:
-        raise DataError(path, f"not a readable parquet file ({exc})") from None
-    names = set(pf.schema_arrow.names)
-    missing = [c for c in ALL_COLUMNS if c not in names]
-    if missing:
-        raise DataError(path, f"missing column '{missing[0]}' ({len(missing)} of the frames table's columns are "
-                              f"missing)", column=missing[0])
-    raw = (pf.schema_arrow.metadata or {}).get(b"pipeline")
-    meta = json.loads(raw) if raw else {}
-    df = pf.read(columns=ALL_COLUMNS).to_pandas()
+    df, meta = tables.read_table(path, ALL_COLUMNS, "frames")
     for name in ("q", "u", "time", "sample"):  # never NaN; v is NaN exactly where lost
         a = df[columns(name)].to_numpy(dtype=np.float64)
         if not np.isfinite(a).all():

@@ -26,14 +26,17 @@ INPUT = [f"input.{c}" for c in layout.CHANNELS]
 TARGET = [f"target.{c}" for c in layout.CHANNELS]
 
 
-def _write(path, df: pd.DataFrame, meta: dict) -> None:
+def write_table(path, df: pd.DataFrame, meta: dict) -> None:
+    """A parquet file with ``meta`` in its schema's metadata (key ``pipeline``), atomically."""
     table = pa.Table.from_pandas(df, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"pipeline": json.dumps(meta).encode()})
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
 
 
-def _read(path, columns: list[str], kind: str) -> tuple[pd.DataFrame, dict]:
+def read_table(path, columns: list[str], kind: str) -> tuple[pd.DataFrame, dict]:
+    """(the given columns, the ``pipeline`` metadata); a missing column or a file that is not
+    parquet is a DataError naming it."""
     path = Path(path)
     try:
         pf = pq.ParquetFile(path)
@@ -48,7 +51,11 @@ def _read(path, columns: list[str], kind: str) -> tuple[pd.DataFrame, dict]:
                               f"columns are missing)", column=missing[0])
     raw = (pf.schema_arrow.metadata or {}).get(b"pipeline")
     meta = json.loads(raw) if raw else {}
-    df = pf.read(columns=columns).to_pandas()
+    return pf.read(columns=columns).to_pandas(), meta
+
+
+def _read(path, columns: list[str], kind: str) -> tuple[pd.DataFrame, dict]:
+    df, meta = read_table(path, columns, kind)
     values = df[[c for c in columns if c not in ("case", "row")]].to_numpy(dtype=np.float64)
     bad = ~np.isfinite(values)
     if bad.any():
@@ -61,7 +68,7 @@ def write_complete(path, rows: np.ndarray, row_numbers=None, sequential: bool = 
     rows = np.asarray(rows, dtype=np.float32)
     df = pd.DataFrame(rows, columns=list(layout.CHANNELS))
     df.insert(0, "row", np.arange(len(rows)) if row_numbers is None else np.asarray(row_numbers))
-    _write(path, df, {"kind": "complete", "sequential": bool(sequential), **meta})
+    write_table(path, df, {"kind": "complete", "sequential": bool(sequential), **meta})
 
 
 def read_complete(path) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -81,7 +88,7 @@ def write_augmented(path, inputs: np.ndarray, targets: np.ndarray, cases, **meta
         pd.DataFrame(np.asarray(inputs, dtype=np.float32), columns=INPUT),
         pd.DataFrame(np.asarray(targets, dtype=np.float32), columns=TARGET),
     ], axis=1)
-    _write(path, df, {"kind": "augmented", **meta})
+    write_table(path, df, {"kind": "augmented", **meta})
 
 
 def read_augmented(path) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:

@@ -12,7 +12,6 @@ import multiprocessing as mp
 import time
 from pathlib import Path
 
-import numpy as np
 
 from pipeline import params as P
 from pipeline.dataset import tables
