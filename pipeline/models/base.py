@@ -11,9 +11,21 @@ Training, evaluation, prediction and control use nothing else."""
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from typing import NamedTuple
 
 import torch
+
+
+class ModelConfig:
+    """Mixin for a model's config dataclass: a plain dict for checkpoints, and back."""
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict):
+        return cls(**d)
 
 
 class ModelOutput(NamedTuple):

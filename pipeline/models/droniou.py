@@ -23,18 +23,18 @@ the epoch.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelOutput
+from pipeline.models.base import ModelConfig, ModelOutput
 
 
 @dataclass(frozen=True)
-class DroniouConfig:
+class DroniouConfig(ModelConfig):
     # sizes per modality (q, v, p, s, u), chosen to match the MVAE's modality layers (40-20 / 10-5)
     models: dict = field(default_factory=lambda: {"q": 40, "v": 40, "p": 10, "s": 10, "u": 40})
     factors: dict = field(default_factory=lambda: {"q": 20, "v": 20, "p": 5, "s": 5, "u": 20})
@@ -44,12 +44,6 @@ class DroniouConfig:
     init_std: float = 0.1  # truncated normal, as the authors' port
     variance_floor: float = 1e-4
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "DroniouConfig":
-        return cls(**d)
 
 
 def _param(*shape, std: float) -> nn.Parameter:

@@ -10,13 +10,14 @@ product by selection (not by a multiplication by 0), so that nothing of it reach
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from pipeline import layout
+from pipeline.models.base import ModelConfig
 from pipeline.layout import MISSING
 from pipeline.models.mvae import ACTIVATIONS, BlockLinear
 
@@ -24,7 +25,7 @@ BLOCKS = tuple(layout.BLOCKS.values())  # column order
 
 
 @dataclass(frozen=True)
-class ExpertsConfig:
+class ExpertsConfig(ModelConfig):
     # hidden sizes of each block's encoder, by signal (q_t and q_prev share the sizes, not weights)
     encoder_hidden: dict = field(default_factory=lambda: {
         "q": [40, 20], "v": [40, 20], "p": [10, 5], "s": [10, 5], "u": [40, 20]})
@@ -36,12 +37,6 @@ class ExpertsConfig:
     variance_floor: float = 1e-4
     sample_latent: bool = False  # reparameterised sample of the joint posterior while training
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict):
-        return cls(**d)
 
 
 def _membership() -> torch.Tensor:

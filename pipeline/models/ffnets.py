@@ -24,14 +24,14 @@ fitted by MSE to the targets. Neither pulls on the networks, which minimise plai
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import torch
 from torch import nn
 
 from pipeline import layout
 from pipeline.layout import MISSING
-from pipeline.models.base import ModelOutput
+from pipeline.models.base import ModelConfig, ModelOutput
 
 FORWARD_IN = ("q_prev", "v_prev", "p_prev", "s_prev", "u_prev")
 FORWARD_OUT = ("q_t", "v_t", "p_t", "s_t")
@@ -39,7 +39,7 @@ INVERSE_IN = ("q_t", "q_prev", "v_t", "v_prev", "p_t", "p_prev", "s_t", "s_prev"
 
 
 @dataclass(frozen=True)
-class FFNetsConfig:
+class FFNetsConfig(ModelConfig):
     forward_hidden: list = field(default_factory=lambda: [14])
     inverse_hidden: list = field(default_factory=lambda: [100, 100])
     inverse_targets: list = field(default_factory=lambda: ["u_t", "u_prev"])
@@ -47,12 +47,6 @@ class FFNetsConfig:
     fill_variance: float = 1.0  # variance of outputs neither net predicts (the training mean)
     variance_floor: float = 1e-4
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "FFNetsConfig":
-        return cls(**d)
 
 
 def tanh_mlp(sizes: list[int]) -> nn.Sequential:

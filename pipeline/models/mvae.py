@@ -11,21 +11,21 @@ held at zero: their gradient is masked), but one matrix product instead of five,
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelOutput
+from pipeline.models.base import ModelConfig, ModelOutput
 from pipeline.models.losses import mvae_loss
 
 ACTIVATIONS = {"relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "tanh": nn.Tanh}
 
 
 @dataclass(frozen=True)
-class MVAEConfig:
+class MVAEConfig(ModelConfig):
     # per-modality hidden sizes, in layout.MODALITIES order (q, v, p, s, u)
     encoder_hidden: dict = field(default_factory=lambda: {
         "q": [40, 20], "v": [40, 20], "p": [10, 5], "s": [10, 5], "u": [40, 20]})
@@ -44,12 +44,6 @@ class MVAEConfig:
     # "torch": PyTorch's default Kaiming-uniform
     init: str = "authors"
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "MVAEConfig":
-        return cls(**d)
 
 
 class BlockLinear(nn.Module):

@@ -11,19 +11,19 @@ training data differ between the two.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import torch
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelOutput
+from pipeline.models.base import ModelConfig, ModelOutput
 from pipeline.models.losses import mvae_loss
 from pipeline.models.mvae import ACTIVATIONS
 
 
 @dataclass(frozen=True)
-class VAEConfig:
+class VAEConfig(ModelConfig):
     encoder: list = field(default_factory=lambda: [100, 100])
     latent: int = 28
     decoder: list = field(default_factory=lambda: [100, 100])
@@ -31,12 +31,6 @@ class VAEConfig:
     variance_floor: float = 1e-4  # as the MVAE: log(exp(a) + floor)
     sample_latent: bool = True  # reparameterised sample while training
 
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "VAEConfig":
-        return cls(**d)
 
 
 def mlp(sizes: list[int], act) -> nn.Sequential:
