@@ -108,3 +108,13 @@ def apply_mask(y: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def channel_index(name: str) -> int:
     return CHANNELS.index(name)
+
+
+def shift_to_prev(y: np.ndarray) -> np.ndarray:
+    """Rows with every signal's t part moved into its t-1 slots and the t slots set MISSING:
+    a reconstruction of y_t fed back as the observation of t-1 (prediction, paper 3.3)."""
+    y = np.asarray(y, dtype=np.float32)
+    out = np.full_like(y, MISSING)
+    for sig in MODALITIES:
+        out[..., BLOCKS[f"{sig}_prev"].slice] = y[..., BLOCKS[f"{sig}_t"].slice]
+    return out

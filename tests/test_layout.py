@@ -39,3 +39,14 @@ def test_columns_of_accepts_blocks_and_modalities_and_rejects_others():
     assert layout.columns_of(["q_t", "s_t"]) == [0, 1, 2, 3, 18]
     with pytest.raises(KeyError, match="unknown block"):
         layout.columns_of(["x_t"])
+
+
+def test_shift_to_prev_moves_each_t_part_into_its_prev_slots():
+    y = np.arange(layout.DIM, dtype=np.float32)[None] / 100.0
+    s = layout.shift_to_prev(y)
+    for sig in layout.MODALITIES:
+        t, prev = layout.BLOCKS[f"{sig}_t"].slice, layout.BLOCKS[f"{sig}_prev"].slice
+        assert np.array_equal(s[0, prev], y[0, t])
+        assert (s[0, t] == layout.MISSING).all()
+    # the shifted row is exactly the previous_only case's pattern
+    assert np.array_equal(s[0] != layout.MISSING, layout.mask_of([f"{m}_prev" for m in layout.MODALITIES]))

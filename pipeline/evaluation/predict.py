@@ -1,0 +1,257 @@
+"""`predict`: one- and multi-step prediction of visual trajectories from vision only.
+
+The paper's Sections 3.3 and 4.3 (DESIGN §5b). From a sample k where only vision is seen
+(v_k, v_{k-1}; the ``vision_only`` case), the model reconstructs the whole y_k; its t part is
+fed back as the observation of t-1 (``layout.shift_to_prev``, the ``previous_only`` case), and
+the t part of the next reconstruction is the prediction of y_{k+1}. Repeating the shift gives
+y_{k+2}, y_{k+3} ... (multi-step, open loop: nothing more is observed).
+
+Sources: the robot's own held-out babbling (the test split, ``test.parquet``: consecutive
+sample numbers are a contiguous run) and the other agents' observed tables
+(``data/processed/others/<name>.parquet``: tracked pixels only; every other modality is missing
+from the model's input). Scores per horizon n (steps ahead): MSE% on the [-1, 1] scale of the
+robot's normalisation over the 4 v dims at step n, pixels (mean Euclidean distance per eye and
+RMSE per coordinate), the predicted standard deviation in pixels, and the same averaged over
+steps 1..n (``mean_to``: how the paper's "0.42 % at 50 steps" reads, see docs/prediction.md).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+
+from pipeline import layout, params as P
+from pipeline.dataset import frames as F, tables
+from pipeline.dataset.normalisation import Normalisation
+from pipeline.errors import DataError
+from pipeline.evaluation.metrics import mse_percent
+from pipeline.io import write_json
+from pipeline.models import load_checkpoint
+
+log = logging.getLogger(__name__)
+SECTION = "predict"
+V_T = layout.BLOCKS["v_t"]
+V_PREV = layout.BLOCKS["v_prev"]
+V_NAMES = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
+EYES = {"L": [V_NAMES.index("x_L"), V_NAMES.index("y_L")], "R": [V_NAMES.index("x_R"), V_NAMES.index("y_R")]}
+PAPER = {"self": {"one_step": 0.21, "multi_step_50": 0.42},
+         "others": {"piano_human": 0.64, "free_motion": 0.69}}
+
+
+# references that use no model, from what the model sees at the start (v_k, v_{k-1}): where the
+# hand is now (hold), and the same velocity on (constant_velocity)
+BASELINES = {
+    "hold": lambda now, before, n: now,
+    "constant_velocity": lambda now, before, n: now + n * (now - before),
+}
+
+
+@dataclass(frozen=True)
+class PredictConfig:
+    horizons: tuple[int, ...] = (1, 10, 20, 50)  # steps ahead scored; the rollouts run to the largest
+    input_case: str = "vision_only"  # what is seen at the start
+    shift_case: str = "previous_only"  # which t-1 blocks the fed-back reconstruction fills
+
+
+def config_from(prm: P.Params) -> PredictConfig:
+    src = prm.source
+    cfg = P.from_dict(PredictConfig, prm.raw.get(SECTION), SECTION, src)
+    P.require(len(cfg.horizons) > 0 and all(h >= 1 for h in cfg.horizons)
+              and list(cfg.horizons) == sorted(set(cfg.horizons)), f"{SECTION}.horizons",
+              "expected increasing integers >= 1", src)
+    for key in ("input_case", "shift_case"):
+        P.require(getattr(cfg, key) in prm.cases, f"{SECTION}.{key}",
+                  f"unknown case '{getattr(cfg, key)}'; expected one of {list(prm.cases)}", src)
+    mask = prm.case_masks[cfg.input_case]
+    P.require(mask[V_T.slice].all() and mask[V_PREV.slice].all(), f"{SECTION}.input_case",
+              "the case must hold v_t and v_prev (the prediction starts from vision)", src)
+    return cfg
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--params", default="params.yaml", help="params file with predict: and cases: sections")
+    parser.add_argument("--model", default="models/mvae.pt", help="checkpoint")
+    parser.add_argument("--test", default="data/processed/test.parquet", help="the robot's own held-out samples")
+    parser.add_argument("--normalisation", default="data/processed/normalisation.json")
+    parser.add_argument("--others", nargs="*", default=[], metavar="PARQUET",
+                        help="observed tables of other agents (named by their file stem)")
+    parser.add_argument("--metrics", default="reports/metrics/prediction.json")
+    parser.add_argument("--out-dir", default="reports/predictions", help="one_step.parquet and multi_step.parquet")
+
+
+@dataclass
+class Sequence:
+    """What is seen of one source, on the [-1, 1] scale: v per sample number (NaN where not
+    seen) and the model's input rows at the samples where a prediction starts."""
+
+    name: str
+    samples: np.ndarray  # S sample numbers with a v
+    v: np.ndarray  # S x 4, NaN where unknown
+    starts: np.ndarray  # N sample numbers a rollout starts from
+    inputs: np.ndarray  # N x 28 masked rows (input_case)
+
+    def truth(self, at: np.ndarray) -> np.ndarray:
+        """v at the given sample numbers (NaN where unknown)."""
+        pos = np.searchsorted(self.samples, at)
+        pos_c = np.clip(pos, 0, len(self.samples) - 1)
+        found = self.samples[pos_c] == at
+        out = np.full((len(at), len(V_NAMES)), np.nan)
+        out[found] = self.v[pos_c[found]]
+        return out
+
+
+def own_sequence(rows: np.ndarray, samples: np.ndarray, mask: np.ndarray) -> Sequence:
+    """The robot's held-out pairs: v_k is the t part of the pair of sample k."""
+    return Sequence("self", samples, rows[:, V_T.slice].astype(np.float64), samples,
+                    layout.apply_mask(rows, mask))
+
+
+def observed_sequence(name: str, df: pd.DataFrame, norm: Normalisation, mask: np.ndarray,
+                      path="observed") -> Sequence:
+    """An observed table (tracked px, NaN when lost) -> pairs (v_k, v_{k-1}) of consecutive,
+    tracked samples, on the robot's own scale (outside [-1, 1] where the other goes beyond what
+    the robot saw while babbling). Only vision goes in: every other column is MISSING."""
+    samples = df["sample"].to_numpy(np.int64)
+    if (np.diff(samples) <= 0).any():
+        r = int(np.argmax(np.diff(samples) <= 0)) + 1
+        raise DataError(path, "samples are not in increasing order", row=r, column="sample")
+    px = df[F.columns("v")].to_numpy(np.float64)
+    lo, hi = norm.lo[V_T.slice], norm.hi[V_T.slice]
+    v = 2.0 * (px - lo) / (hi - lo) - 1.0
+    seen = np.isfinite(v).all(1)
+    k = np.nonzero(seen[1:] & seen[:-1] & (np.diff(samples) == 1))[0] + 1
+    rows = np.full((len(k), layout.DIM), layout.MISSING, dtype=np.float32)
+    rows[:, V_T.slice] = v[k]
+    rows[:, V_PREV.slice] = v[k - 1]
+    rows = layout.apply_mask(rows, mask)
+    keep = seen
+    return Sequence(name, samples[keep], v[keep], samples[k], rows)
+
+
+def read_observed(path) -> pd.DataFrame:
+    cols = ["sample", *F.columns("v")]
+    df, meta = tables.read_table(path, cols, "observed")
+    if meta.get("kind") != "observed":
+        raise DataError(path, f"not an observed table (its kind is {meta.get('kind')!r}, expected 'observed')")
+    return df
+
+
+def model_fn(model: torch.nn.Module):
+    model.eval()
+
+    def run(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        with torch.no_grad():
+            out = model(torch.as_tensor(np.asarray(x, dtype=np.float32)))
+        return out.mean.numpy(), out.log_var.numpy()
+
+    return run
+
+
+def rollout(fn, inputs: np.ndarray, steps: int, shift_mask: np.ndarray):
+    """Means and log-variances (steps x N x 28): entry n-1 is the output after n shifts, whose
+    t part predicts y_{k+n}. What is fed back is clipped to [-1, 1], the range of every real
+    observation: an open-loop value drifting towards -2 would read as the missing flag."""
+    mean, _ = fn(inputs)
+    means, log_vars = [], []
+    for _ in range(steps):
+        x = layout.apply_mask(layout.shift_to_prev(np.clip(mean, -1.0, 1.0)), shift_mask)
+        mean, log_var = fn(x)
+        means.append(mean)
+        log_vars.append(log_var)
+    return np.stack(means), np.stack(log_vars)
+
+
+def scores(pred: np.ndarray, std: np.ndarray, truth: np.ndarray, half: np.ndarray) -> dict:
+    """pred, std, truth: n x 4 on the [-1, 1] scale; half: px per unit, per channel."""
+    d_px = (pred - truth) * half
+    eye = np.stack([np.hypot(d_px[:, i], d_px[:, j]) for i, j in EYES.values()], 1)
+    return {"mse_percent": mse_percent(pred, truth), "px_mean": float(eye.mean()),
+            "px_rmse": float(np.sqrt(np.mean(d_px ** 2))), "std_px_mean": float(np.mean(std * half)),
+            "rows": int(len(pred))}
+
+
+def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation):
+    """(metrics, one-step table, multi-step table) of one source."""
+    steps = max(cfg.horizons)
+    means, log_vars = rollout(fn, seq.inputs, steps, shift_mask)
+    half = norm.half_range[V_T.slice]
+    lo = norm.lo[V_T.slice]
+    v_now = seq.inputs[:, V_T.slice].astype(np.float64)
+    v_before = seq.inputs[:, V_PREV.slice].astype(np.float64)
+    per_step, tables_, refs = [], [], {name: [] for name in BASELINES}
+    for n in range(1, steps + 1):
+        at = seq.starts + n
+        truth = seq.truth(at)
+        ok = np.isfinite(truth).all(1)
+        pred = means[n - 1][:, V_T.slice].astype(np.float64)
+        std = np.exp(0.5 * log_vars[n - 1][:, V_T.slice].astype(np.float64))
+        per_step.append(scores(pred[ok], std[ok], truth[ok], half) if ok.any() else None)
+        for name, guess in BASELINES.items():
+            g = guess(v_now, v_before, n)[ok]
+            refs[name].append(scores(g, np.zeros_like(g), truth[ok], half) if ok.any() else None)
+        tab = {"source": seq.name, "start": seq.starts[ok], "step": np.full(int(ok.sum()), n), "sample": at[ok]}
+        for c, name in enumerate(V_NAMES):
+            tab[f"true.{name}"] = (truth[ok, c] + 1.0) * half[c] + lo[c]
+            tab[f"mean.{name}"] = (pred[ok, c] + 1.0) * half[c] + lo[c]
+            tab[f"std.{name}"] = std[ok, c] * half[c]
+        tables_.append(pd.DataFrame(tab))
+    if per_step[0] is None:
+        raise DataError(seq.name, "no sample with a tracked next sample: nothing to predict")
+    multi = {}
+    for h in cfg.horizons:
+        got = [s for s in per_step[:h] if s is not None]
+        at_h = per_step[h - 1]
+        multi[str(h)] = {**(at_h or {"rows": 0}),
+                         "mean_to": {k: float(np.mean([s[k] for s in got])) for k in
+                                     ("mse_percent", "px_mean", "px_rmse", "std_px_mean")},
+                         "baselines": {name: {k: (r[h - 1] or {}).get(k) for k in ("mse_percent", "px_mean")}
+                                       for name, r in refs.items()}}
+    table = pd.concat(tables_, ignore_index=True)
+    one = table[table["step"] == 1].drop(columns=["start", "step"]).reset_index(drop=True)
+    base1 = {name: {k: r[0][k] for k in ("mse_percent", "px_mean")} for name, r in refs.items()}
+    return ({"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1},
+             "multi_step": multi}, one, table)
+
+
+def run(args) -> int:
+    prm = P.load(args.params)
+    cfg = config_from(prm)
+    torch.manual_seed(0)
+    log.info("predict params: %s; model %s", cfg, args.model)
+    norm = Normalisation.load(args.normalisation)
+    model, payload = load_checkpoint(args.model)
+    fn = model_fn(model)
+    in_mask, shift_mask = prm.case_masks[cfg.input_case], prm.case_masks[cfg.shift_case]
+    rows, samples, meta = tables.read_complete(args.test)
+    if not meta.get("sequential"):
+        raise DataError(args.test, "the test table is not sequential (metadata 'sequential' is not true): "
+                                   "multi-step prediction needs rows in time order")
+    sources = [own_sequence(rows, samples.astype(np.int64), in_mask)]
+    for path in args.others:
+        sources.append(observed_sequence(Path(path).stem, read_observed(path), norm, in_mask, path))
+    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
+              "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER}
+    one_tabs, multi_tabs = [], []
+    for seq in sources:
+        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm)
+        if seq.name == "self":
+            result["self"] = metrics
+        else:
+            result["others"][seq.name] = metrics
+        one_tabs.append(one)
+        multi_tabs.append(multi)
+        m1, mh = metrics["one_step"], metrics["multi_step"][str(max(cfg.horizons))]
+        log.info("%s: one step %.3f %% (%.2f px) over %d; %d steps: %.3f %% at the step, %.3f %% on average",
+                 seq.name, m1["mse_percent"], m1["px_mean"], m1["rows"], max(cfg.horizons),
+                 mh.get("mse_percent", float("nan")), mh["mean_to"]["mse_percent"])
+    out = Path(args.out_dir)
+    meta_out = {"kind": "prediction", "model": str(args.model), "units": "px", "v": list(V_NAMES)}
+    tables.write_table(out / "one_step.parquet", pd.concat(one_tabs, ignore_index=True), meta_out)
+    tables.write_table(out / "multi_step.parquet", pd.concat(multi_tabs, ignore_index=True), meta_out)
+    write_json(args.metrics, result)
+    return 0

@@ -1,0 +1,147 @@
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from pipeline import layout
+from pipeline.cli import main
+from pipeline.dataset import frames as F, tables
+from pipeline.dataset.normalisation import Normalisation
+from pipeline.errors import DataError
+from pipeline.evaluation import predict as PR
+from pipeline.models import build_model, save_checkpoint
+from pipeline.models.base import ModelOutput
+from tests.conftest import ROOT
+
+V_T, V_PREV = layout.BLOCKS["v_t"].slice, layout.BLOCKS["v_prev"].slice
+U_T, U_PREV = layout.BLOCKS["u_t"].slice, layout.BLOCKS["u_prev"].slice
+VISION = layout.mask_of(["v_t", "v_prev"])
+PREVIOUS = layout.mask_of([f"{m}_prev" for m in layout.MODALITIES])
+
+
+class ConstantVelocity(torch.nn.Module):
+    """A hand-written model with the project's face that extrapolates at constant velocity,
+    keeping the velocity in its u outputs: from vision, u_t = v_t - v_prev; from the t-1
+    blocks, v_t = v_prev + u_prev. Its rollout is exact on a straight, uniform trajectory."""
+
+    def forward(self, x):
+        out = torch.zeros_like(x)
+        seen_now = (x[:, V_T] != layout.MISSING).all(1, keepdim=True)
+        v_from_vision, u_from_vision = x[:, V_T], x[:, V_T] - x[:, V_PREV]
+        v_from_prev, u_from_prev = x[:, V_PREV] + x[:, U_PREV], x[:, U_PREV]
+        out[:, V_T] = torch.where(seen_now, v_from_vision, v_from_prev)
+        out[:, U_T] = torch.where(seen_now, u_from_vision, u_from_prev)
+        return ModelOutput(out, torch.full_like(x, np.log(0.01 ** 2)))
+
+
+def straight_line(n=30, step=0.02):
+    v = -0.5 + step * np.arange(n)[:, None] * np.array([1.0, 0.5, -0.5, 1.0])[None]
+    rows = np.zeros((n - 1, layout.DIM), np.float32)
+    rows[:, V_T], rows[:, V_PREV] = v[1:], v[:-1]
+    return rows, np.arange(1, n)
+
+
+def unit_norm():
+    return Normalisation(-np.ones(layout.DIM), np.ones(layout.DIM), layout.UNITS)
+
+
+def test_rollout_is_exact_for_a_model_that_knows_the_motion_and_hold_is_not():
+    rows, samples = straight_line()
+    seq = PR.own_sequence(rows, samples, VISION)
+    cfg = PR.PredictConfig(horizons=(1, 5, 10))
+    metrics, one, multi = PR.predict_source(PR.model_fn(ConstantVelocity()), seq, cfg, PREVIOUS, unit_norm())
+    for h in ("1", "5", "10"):
+        assert metrics["multi_step"][h]["mse_percent"] == pytest.approx(0.0, abs=1e-9)
+        # holding still is wrong by h steps of motion: mean((h d)^2) / 4 * 100
+        d = 0.02 * np.array([1.0, 0.5, -0.5, 1.0])
+        expected = np.mean((int(h) * d) ** 2) / 4 * 100
+        assert metrics["multi_step"][h]["baselines"]["hold"]["mse_percent"] == pytest.approx(expected, rel=1e-4)
+        assert metrics["multi_step"][h]["baselines"]["constant_velocity"]["mse_percent"] == pytest.approx(0, abs=1e-9)
+    # the std column is the model's: 0.01 on the unit scale = 0.01 px here
+    assert np.allclose(one["std.x_L"], 0.01)
+    # a rollout of h steps from start k is scored where k + h is still in the run
+    assert (multi.groupby("step").size().to_dict()[10]) == len(samples) - 10
+    assert set(one.columns) == {"source", "sample", *(f"{k}.{n}" for k in ("true", "mean", "std") for n in layout.VISION)}
+
+
+def test_rollout_feeds_back_only_the_shift_case_blocks_and_clips_them():
+    seen = []
+
+    class Spy(ConstantVelocity):
+        def forward(self, x):
+            seen.append(x.clone())
+            out = super().forward(x)
+            return ModelOutput(out.mean * 10, out.log_var)  # far outside [-1, 1]
+
+    rows, samples = straight_line(6)
+    PR.rollout(PR.model_fn(Spy()), layout.apply_mask(rows, VISION), 3, PREVIOUS)
+    assert np.array_equal(seen[0].numpy() != layout.MISSING, np.broadcast_to(VISION, seen[0].shape))
+    for x in seen[1:]:
+        x = x.numpy()
+        assert (x[:, ~PREVIOUS] == layout.MISSING).all()
+        assert (np.abs(x[:, PREVIOUS]) <= 1).all()  # clipped: never read as the -2 flag
+
+
+def observed_frame(n=10, lost=(4,)):
+    v = np.stack([100 + 3.0 * np.arange(n), 80 + np.arange(n), 90 + 3.0 * np.arange(n), 80 + np.arange(n)], 1)
+    v[list(lost)] = np.nan
+    df = pd.DataFrame(v, columns=F.columns("v"))
+    df.insert(0, "sample", np.arange(n))
+    return df
+
+
+def test_others_are_seen_through_vision_only_and_pairs_skip_lost_frames():
+    norm = Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 320.0), layout.UNITS)
+    seq = PR.observed_sequence("other", observed_frame(), norm, VISION)
+    assert seq.starts.tolist() == [1, 2, 3, 6, 7, 8, 9]  # pairs (3, 4) and (4, 5) need the lost sample 4
+    present = seq.inputs != layout.MISSING
+    assert present[:, VISION].all() and not present[:, ~VISION].any()
+    assert seq.inputs[0, V_T][0] == pytest.approx(2 * 103 / 320 - 1)
+
+
+def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, rows, capsys):
+    ckpt = tmp_path / "m.pt"
+    save_checkpoint(ckpt, build_model({"name": "mvae", "activation": "elu"}, seed=0), {"seed": 0})
+    runs = np.r_[np.arange(100, 160), np.arange(300, 340)]
+    tables.write_complete(tmp_path / "test.parquet", rows[:100], row_numbers=runs, sequential=True)
+    norm = Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 320.0), layout.UNITS)
+    norm.save(tmp_path / "norm.json")
+    tables.write_table(tmp_path / "piano_human.parquet", observed_frame(40, lost=(7, 20)), {"kind": "observed"})
+    args = ["predict", "--params", str(ROOT / "params.yaml"), "--model", str(ckpt), "--test", str(tmp_path / "test.parquet"),
+            "--normalisation", str(tmp_path / "norm.json"), "--others", str(tmp_path / "piano_human.parquet"),
+            "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
+    assert main(args) == 0
+    res = json.loads((tmp_path / "prediction.json").read_text())
+    assert set(res["self"]["multi_step"]) == {"1", "10", "20", "50"}
+    assert res["self"]["one_step"]["rows"] == 59 + 39  # every start whose next sample is in its run
+    assert res["self"]["multi_step"]["50"]["rows"] == 10  # only the first run is long enough
+    assert res["others"]["piano_human"]["one_step"]["rows"] > 0
+    one = pd.read_parquet(tmp_path / "pred" / "one_step.parquet")
+    assert set(one["source"]) == {"self", "piano_human"}
+
+    # a table that is not sequential cannot be rolled out
+    tables.write_complete(tmp_path / "shuffled.parquet", rows[:100], sequential=False)
+    bad = list(args)
+    bad[bad.index(str(tmp_path / "test.parquet"))] = str(tmp_path / "shuffled.parquet")
+    assert main(bad) == 2
+    assert "not sequential" in capsys.readouterr().err
+    # a frames table is not an observed table
+    tables.write_table(tmp_path / "frames.parquet", observed_frame(), {"kind": "frames"})
+    with pytest.raises(DataError, match="not an observed table"):
+        PR.read_observed(tmp_path / "frames.parquet")
+
+
+def test_params_are_checked(tmp_path):
+    import yaml
+    from pipeline import params as P
+    from pipeline.errors import ParamError
+
+    d = yaml.safe_load((ROOT / "params.yaml").read_text())
+    for bad, key in (({"horizons": [10, 1]}, "predict.horizons"), ({"input_case": "previous_only"}, "predict.input_case"),
+                     ({"shift_case": "nope"}, "predict.shift_case"), ({"steps": 3}, "predict.steps")):
+        d["predict"] = bad
+        (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
+        with pytest.raises(ParamError, match=key.replace(".", r"\.")):
+            PR.config_from(P.load(tmp_path / "p.yaml"))

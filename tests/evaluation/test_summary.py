@@ -1,0 +1,60 @@
+import json
+
+import pytest
+
+from pipeline.cli import main
+from pipeline.errors import DataError
+from pipeline.evaluation import summary as S
+
+
+def reconstruction():
+    summ = {f"reconstruction_{c}.{m}": {"median": v, "q1": v, "q3": v, "n": 1}
+            for c, v in (("complete", 0.1), ("partial", 2.0)) for m in "qvpsu"}
+    return {"scores": {"all": {"summary": summ, "physical": {"complete.q": {"unit": "deg", "mae": 1.1, "rmse": 1.5}}}}}
+
+
+def prediction():
+    step = lambda x: {"mse_percent": x, "px_mean": 10 * x, "mean_to": {"mse_percent": x / 2, "px_mean": 5 * x}}
+    return {"self": {"one_step": {"mse_percent": 0.05, "px_mean": 6.0}, "multi_step": {"1": step(0.05), "50": step(3.0)}},
+            "others": {"piano_human": {"one_step": {"mse_percent": 0.7, "px_mean": 7.0}}}}
+
+
+def imitation():
+    notes = {"demonstrated": [60, 62, 64], "played": [60, 64], "precision": 1.0, "recall": 2 / 3}
+    return {"targets": {"babbling": {"model": {"mse_percent": 0.3, "px_mean": 5.0},
+                                     "cartesian": {"mse_percent": 0.9, "px_mean": 9.0}},
+                        "piano_human": {"model": {"mse_percent": 0.2, "px_mean": 4.0, "notes": notes}}}}
+
+
+def test_the_table_has_the_papers_rows_with_ours_beside():
+    table = S.rows(reconstruction(), prediction(), imitation())
+    assert len(table) == 10 + 2 + 2 + 3
+    by = {(r["task"], r["measure"]): r for r in table}
+    q = by[("Reconstruction", "Joint pos.")]
+    assert (q["paper"], q["ours"], q["ours_units"]) == (0.46, 0.1, "1.10 deg (MAE)")
+    multi = [r for r in table if r["measure"].startswith("Multi-step")][0]
+    assert multi["ours"] == 1.5 and "at step 50: 3.00 %" in multi["ours_units"]
+    free = [r for r in table if r["measure"].startswith("Free motion")][0]
+    assert free["ours"] is None  # not in prediction.json: not run
+    keys = [r for r in table if r["measure"].startswith("Playing keys")][0]
+    assert "recall 0.67 (2 played, 3 demonstrated)" in keys["ours_units"]
+    md = S.markdown(table)
+    assert "| Reconstruction | Joint pos. | 0.46 % (≈ 1.29 deg) | 0.10 % | 1.10 deg (MAE) | yes |" in md
+    assert "| Free motion (the paper: Imperial-PRL-KSC) | 0.69 % (≈ 6 px) | not run |" in md
+    assert "(1 not run)" in md
+    assert "| 1.07 % | 0.90 % | 9.0 px | baseline: the model's loop, 0.30 %, is better |" in md
+
+
+def test_the_stage_reads_files_and_names_a_missing_field(tmp_path, capsys):
+    for name, doc in (("r", reconstruction()), ("p", prediction()), ("i", imitation())):
+        (tmp_path / f"{name}.json").write_text(json.dumps(doc))
+    args = ["summarise", "--reconstruction", str(tmp_path / "r.json"), "--prediction", str(tmp_path / "p.json"),
+            "--imitation", str(tmp_path / "i.json"), "--table", str(tmp_path / "s.md"), "--json", str(tmp_path / "s.json")]
+    assert main(args) == 0
+    assert (tmp_path / "s.md").read_text().startswith("# Accuracy summary")
+    assert len(json.loads((tmp_path / "s.json").read_text())["rows"]) == 17
+    (tmp_path / "p.json").write_text(json.dumps({"others": {}}))
+    assert main(args) == 2
+    assert "p.json" in capsys.readouterr().err
+    with pytest.raises(DataError, match="no such file"):
+        S._load(tmp_path / "absent.json")
