@@ -89,3 +89,9 @@ dataset:
   highest_note: 76       # s = note / highest_note (the authors': 72, their highest note); our keyboard tops at E5 = 76
   drop_edge: false       # true: also drop pairs whose hand touches an image border
   cases: null            # augmentation cases; null = every case with train: true
+
+# --- predict: own and others' visual trajectories from vision only (pipeline/evaluation/predict.py)
+predict:
+  horizons: [1, 10, 20, 50]   # steps ahead scored (open loop: the reconstruction fed back as t-1)
+  input_case: vision_only     # seen at the start: v_t, v_prev
+  shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills

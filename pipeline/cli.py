@@ -23,6 +23,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("pipeline.training.train", "train a model on a training parquet"),
     "evaluate": ("pipeline.evaluation.evaluate", "score trained models on a test parquet"),
     "reconstruct": ("pipeline.evaluation.reconstruct", "reconstruct N x 28 rows with a checkpoint"),
+    "predict": ("pipeline.evaluation.predict", "one- and multi-step prediction of own and others' visual trajectories from vision only"),
+    "summarise": ("pipeline.evaluation.summary", "the paper's Table 3 (accuracy summary) from the metrics files"),
     "compare": ("pipeline.evaluation.compare", "Table 4 (forward / inverse / imitation) of several models' metrics, the paper's numbers beside"),
 }
 
