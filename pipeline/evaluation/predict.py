@@ -78,6 +78,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--model", default="models/mvae.pt", help="checkpoint")
     parser.add_argument("--test", default="data/processed/test.parquet", help="the robot's own held-out samples")
     parser.add_argument("--normalisation", default="data/processed/normalisation.json")
+    parser.add_argument("--frames", help="frames.parquet of the babbling: scores within the swing in progress too")
     parser.add_argument("--others", nargs="*", default=[], metavar="PARQUET",
                         help="observed tables of other agents (named by their file stem)")
     parser.add_argument("--metrics", default="reports/metrics/prediction.json")
@@ -175,6 +176,20 @@ def scores(pred: np.ndarray, std: np.ndarray, truth: np.ndarray, half: np.ndarra
             "rows": int(len(pred))}
 
 
+def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation) -> dict:
+    """Scores per step ahead over the rollouts whose predicted sample is still in the babbling
+    cycle (swing) of the start: the part of the future that the present can tell (the paper's
+    Fig. 8 starts 2 steps into a swing and follows it)."""
+    half, lo = norm.half_range[V_T.slice], norm.lo[V_T.slice]
+    same = cycle_of.reindex(table["start"]).to_numpy() == cycle_of.reindex(table["sample"]).to_numpy()
+    out = {}
+    for n, part in table[same].groupby("step"):
+        to_unit = lambda k: (part[[f"{k}.{c}" for c in V_NAMES]].to_numpy() - lo) / half - 1.0
+        out[str(int(n))] = {k: v for k, v in scores(to_unit("mean"), part[[f"std.{c}" for c in V_NAMES]].to_numpy() / half,
+                                                   to_unit("true"), half).items()}
+    return out
+
+
 def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation):
     """(metrics, one-step table, multi-step table) of one source."""
     steps = max(cfg.horizons)
@@ -240,6 +255,9 @@ def run(args) -> int:
     for seq in sources:
         metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm)
         if seq.name == "self":
+            if args.frames:
+                fr, _ = F.read(args.frames)
+                metrics["within_swing"] = within_swing(multi, fr.set_index("sample")["cycle"], norm)
             result["self"] = metrics
         else:
             result["others"][seq.name] = metrics

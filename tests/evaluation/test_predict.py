@@ -145,3 +145,16 @@ def test_params_are_checked(tmp_path):
         (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
         with pytest.raises(ParamError, match=key.replace(".", r"\.")):
             PR.config_from(P.load(tmp_path / "p.yaml"))
+
+
+def test_within_swing_keeps_only_rollouts_that_stay_in_the_starting_cycle():
+    rows, samples = straight_line(30)
+    seq = PR.own_sequence(rows, samples, VISION)
+    _, _, multi = PR.predict_source(PR.model_fn(ConstantVelocity()), seq, PR.PredictConfig(horizons=(1, 5)),
+                                    PREVIOUS, unit_norm())
+    cycle = pd.Series(np.arange(40) // 4, index=np.arange(40))  # swings of 4 samples
+    w = PR.within_swing(multi, cycle, unit_norm())
+    assert set(w) == {"1", "2", "3"}  # 4 steps ahead always lands in the next swing
+    starts = samples[samples + 3 < 30]
+    assert w["3"]["rows"] == int(np.sum(starts % 4 == 0))
+    assert w["1"]["mse_percent"] == pytest.approx(0, abs=1e-9)
