@@ -1,0 +1,1 @@
+"""Inspection and reports: rerun recordings, the paper's figures and the report page (docs/inspection.md)."""

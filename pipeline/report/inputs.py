@@ -1,0 +1,113 @@
+"""Readers of every table and metrics file the recordings, figures and page use: the one place
+that knows the other stages' column names. A missing file or column is a DataError naming it.
+
+Column names are derived from ``pipeline.layout``:
+
+- prediction tables (``predict``): ``source``, ``sample``, [``start``, ``step``],
+  ``true.<v>``, ``mean.<v>``, ``std.<v>`` for <v> in x_L y_L x_R y_R (px);
+- imitation trajectories (``imitate``): ``target``, ``controller``, ``step``, ``time``,
+  ``target.v.<v>``, ``v.<v>``, ``v_true.<v>`` (px), ``q.<joint>`` (deg), ``u.<joint>`` (deg/s),
+  ``status``; notes: ``target``, ``controller``, ``time``, ``note``, ``velocity``;
+- frames (``track``): ``sample``, ``v.<v>``, ``v_true.<v>`` (px).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from pipeline import layout
+from pipeline.dataset.tables import read_table
+from pipeline.errors import DataError
+
+V = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
+JOINTS = layout.JOINTS
+EYES = {"L": ("x_L", "y_L"), "R": ("x_R", "y_R")}  # eye -> its (x, y) v channels
+EYE_NAMES = {"L": "left", "R": "right"}
+
+PREDICTION_ONE = ["source", "sample", *[f"{k}.{v}" for k in ("true", "mean", "std") for v in V]]
+PREDICTION_MULTI = [*PREDICTION_ONE, "start", "step"]
+IMITATION = ["target", "controller", "step", "time", *[f"target.v.{v}" for v in V], *[f"v.{v}" for v in V],
+             *[f"v_true.{v}" for v in V], *[f"q.{j}" for j in JOINTS], *[f"u.{j}" for j in JOINTS], "status"]
+NOTES = ["target", "controller", "time", "note", "velocity"]
+FRAMES = ["sample", *[f"v.{v}" for v in V], *[f"v_true.{v}" for v in V]]
+
+
+def _read(path, columns, kind) -> pd.DataFrame:
+    df, _ = read_table(path, columns, kind)
+    return df
+
+
+def prediction_one_step(path) -> pd.DataFrame:
+    return _read(path, PREDICTION_ONE, "one-step prediction")
+
+
+def prediction_multi_step(path) -> pd.DataFrame:
+    return _read(path, PREDICTION_MULTI, "multi-step prediction")
+
+
+def imitation(path) -> pd.DataFrame:
+    return _read(path, IMITATION, "imitation trajectories")
+
+
+def notes(path) -> pd.DataFrame:
+    return _read(path, NOTES, "imitation notes")
+
+
+def frames(path) -> pd.DataFrame:
+    return _read(path, FRAMES, "frames")
+
+
+def metrics(path) -> dict:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DataError(path, "no such file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DataError(path, f"not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise DataError(path, "expected a JSON object at the top level")
+    return data
+
+
+def get(data: dict, path, keys: str):
+    """``data['a']['b']`` for keys 'a/b' (split on '/', as metrics keys hold dots:
+    'self/multi_step/50/px_mean'); a missing key is a DataError naming it."""
+    cur = data
+    for k in keys.split("/"):
+        if not isinstance(cur, dict) or k not in cur:
+            raise DataError(path, f"no key '{keys}' (missing '{k}')", column=keys)
+        cur = cur[k]
+    return cur
+
+
+def optional(path, reader, why: str):
+    """(value, None) or (None, reason) when the file does not exist; a file that exists but
+    does not fit is still an error."""
+    if path is None:
+        return None, f"no input given ({why})"
+    if not Path(path).exists():
+        return None, f"`{path}` does not exist ({why})"
+    return reader(path), None
+
+
+def dvclive_curves(folder) -> dict[str, pd.DataFrame]:
+    """Every ``plots/metrics/**/<name>.tsv`` of a dvclive folder: name -> (step, name)."""
+    folder = Path(folder)
+    files = sorted((folder / "plots" / "metrics").rglob("*.tsv"))
+    if not files:
+        raise DataError(folder, "no plots/metrics/**/*.tsv: not a dvclive folder")
+    out = {}
+    for f in files:
+        try:
+            d = pd.read_csv(f, sep="\t")
+        except Exception as exc:
+            raise DataError(f, f"not a readable TSV ({exc})") from None
+        name = f.stem
+        if "step" not in d.columns or name not in d.columns:
+            raise DataError(f, f"expected columns 'step' and '{name}'", column=name)
+        out[name] = d
+    return out

@@ -1,0 +1,74 @@
+"""`record <kind>`: one rerun recording (.rrd) with its default blueprint.
+
+    python -m pipeline record reconstruction --test data/processed/test.parquet --model models/mvae.pt \
+        --normalisation data/processed/normalisation.json --out reports/recordings/reconstruction.rrd
+    python -m pipeline record prediction --one-step reports/predictions/one_step.parquet \
+        --multi-step reports/predictions/multi_step.parquet --out reports/recordings/prediction.rrd
+    python -m pipeline record imitation --trajectories reports/imitation/trajectories.parquet \
+        --notes reports/imitation/notes.parquet --out reports/recordings/imitation.rrd
+    python -m pipeline record tracking --mcap data/raw/babbling.mcap --frames data/processed/frames.parquet \
+        --out reports/recordings/tracking.rrd
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from pipeline import params as P
+from pipeline.report import inputs as I
+from pipeline.report.config import from_params
+
+log = logging.getLogger(__name__)
+KINDS = ("reconstruction", "prediction", "imitation", "tracking")
+
+
+def add_arguments(parser) -> None:
+    sub = parser.add_subparsers(dest="kind", metavar="kind", required=True)
+    for kind in KINDS:
+        p = sub.add_parser(kind, help=f"write {kind}.rrd")
+        p.add_argument("--params", default="params.yaml")
+        p.add_argument("--out", default=f"reports/recordings/{kind}.rrd")
+        if kind == "reconstruction":
+            p.add_argument("--test", default="data/processed/test.parquet")
+            p.add_argument("--model", default="models/mvae.pt")
+            p.add_argument("--normalisation", default="data/processed/normalisation.json")
+        elif kind == "prediction":
+            p.add_argument("--one-step", default="reports/predictions/one_step.parquet")
+            p.add_argument("--multi-step", default="reports/predictions/multi_step.parquet")
+        elif kind == "imitation":
+            p.add_argument("--trajectories", default="reports/imitation/trajectories.parquet")
+            p.add_argument("--notes", default="reports/imitation/notes.parquet", help="'' for none")
+        else:
+            p.add_argument("--mcap", default="data/raw/babbling.mcap")
+            p.add_argument("--frames", default="data/processed/frames.parquet")
+
+
+def run(args) -> int:
+    from pipeline.report import recordings as RC
+
+    raw = P.load_yaml(args.params)
+    cfg = from_params(raw, args.params)
+    log.info("record %s: params %s", args.kind, cfg)
+    t0 = time.perf_counter()
+    if args.kind == "reconstruction":
+        from pipeline.dataset import tables
+        from pipeline.dataset.normalisation import Normalisation
+        from pipeline.models import load_checkpoint
+
+        prm = P.load(args.params)
+        rows, samples, _ = tables.read_complete(args.test)
+        model, _ = load_checkpoint(args.model)
+        masks = {c: prm.case_masks[c] for c in cfg.reconstruction_cases}
+        out = RC.write_reconstruction(args.out, model, rows, samples, masks, Normalisation.load(args.normalisation))
+    elif args.kind == "prediction":
+        out = RC.write_prediction(args.out, I.prediction_one_step(args.one_step), I.prediction_multi_step(args.multi_step),
+                                  cfg.multi_step_every)
+    elif args.kind == "imitation":
+        notes = I.notes(args.notes) if args.notes else None
+        out = RC.write_imitation(args.out, I.imitation(args.trajectories), notes, cfg.arm_links, cfg.meshes)
+    else:
+        out = RC.write_tracking(args.out, args.mcap, I.frames(args.frames), cfg.tracking_samples, cfg.jpeg_quality)
+    seconds = time.perf_counter() - t0
+    print(f"wrote {out['path']}: {out['bytes'] / 1e6:.2f} MB in {seconds:.1f} s")
+    return 0

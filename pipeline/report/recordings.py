@@ -1,0 +1,352 @@
+"""rerun recordings (`.rrd`) of the evaluations, each saved with a default blueprint.
+
+Entity paths (every name derived from ``pipeline.layout`` or the input tables; docs/inspection.md):
+
+- reconstruction.rrd: ``reconstruction/<case>/<block>/<channel>/{true,mean,upper,lower}``,
+  e.g. ``reconstruction/complete/q_t/shoulder_pitch/mean``; <block> is a layout block (q_t,
+  q_prev, ...), values in physical units (normalisation.json), upper/lower = mean +/- one std;
+  timelines ``step`` (row of the test table) and ``sample`` (the sample number).
+- prediction.rrd: ``prediction/one_step/<source>/<v>/{true,mean,upper,lower}`` on ``sample``;
+  ``prediction/multi_step/<source>/<eye>/{true,mean}`` (line strips of the rollout in the image
+  plane, eye L or R) and ``.../std`` (points at the predicted means, radius = the predicted std)
+  on ``start`` (the sample a rollout starts from).
+- imitation.rrd: ``imitation/<target>/<eye>/{target,model,cartesian}`` (image plane),
+  ``imitation/<target>/<controller>/v/<v>/{target,executed,true}`` (px),
+  ``imitation/<target>/<controller>/arm/<link>`` (a transform per step, its mesh below it) and
+  ``imitation/<target>/<controller>/keys`` (notes played); timelines ``step`` and ``time``.
+- tracking.rrd: ``tracking/<eye>/image``, ``tracking/<eye>/{tracked,true}`` (points),
+  ``tracking/<eye>/error_px``; timelines ``sample`` and ``time``.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import rerun as rr
+import rerun.blueprint as rrb
+from tqdm import tqdm
+
+from pipeline import layout
+from pipeline.dataset.normalisation import Normalisation
+from pipeline.errors import DataError
+from pipeline.io import atomic_path
+from pipeline.report import inputs as I
+from pipeline.report.series import reconstruct_cases
+
+log = logging.getLogger(__name__)
+
+APP = "icub_mvae"
+WIDTH, HEIGHT = 320, 240  # the eye cameras' image size (pipeline/simulation/cameras.py; checked in tests)
+SERIES = ("true", "mean", "upper", "lower")
+STYLE = {  # series -> (colour, width)
+    "true": ([0, 0, 0], 1.5), "mean": ([31, 119, 180], 1.5),
+    "upper": ([158, 202, 225], 0.8), "lower": ([158, 202, 225], 0.8),
+    "target": ([128, 128, 128], 1.5), "executed": ([44, 160, 44], 1.5),
+}
+CONTROLLER_COLOURS = {"model": [44, 160, 44], "cartesian": [230, 171, 2]}
+TARGET_COLOUR = [110, 110, 110]
+
+
+def save(path, blueprint, fill, recording_id: str) -> dict:
+    """Write a recording: ``fill(rec)`` logs into it; saved atomically with ``blueprint``.
+    Returns {path, bytes}."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        rec = rr.RecordingStream(APP, recording_id=recording_id)
+        rec.set_log_time_enabled(False)  # content depends on the inputs only, not the clock
+        rec.save(tmp, default_blueprint=blueprint)
+        try:
+            fill(rec)
+        finally:
+            rec.flush()
+            rec.disconnect()
+    return {"path": str(path), "bytes": path.stat().st_size}
+
+
+def _style(rec, entity: str, series: str, name: str | None = None) -> None:
+    colour, width = STYLE[series]
+    rec.log(entity, rr.SeriesLines(colors=[colour], widths=[width], names=[name or series]), static=True)
+
+
+def _scalars(rec, entity: str, indexes: dict[str, np.ndarray], values: np.ndarray) -> None:
+    values = np.asarray(values, dtype=np.float64)
+    ok = np.isfinite(values)
+    if not ok.any():
+        return
+    cols = [rr.TimeColumn(k, sequence=np.asarray(v, dtype=np.int64)[ok]) if k != "time"
+            else rr.TimeColumn(k, duration=np.asarray(v, dtype=np.float64)[ok]) for k, v in indexes.items()]
+    rec.send_columns(entity, indexes=cols, columns=rr.Scalars.columns(scalars=values[ok]))
+
+
+def _band(rec, base: str, indexes, true, mean, std) -> None:
+    """true / mean / upper / lower series under ``base``."""
+    for series, values in (("true", true), ("mean", mean), ("upper", mean + std), ("lower", mean - std)):
+        if values is None:
+            continue
+        _style(rec, f"{base}/{series}", series)
+        _scalars(rec, f"{base}/{series}", indexes, values)
+
+
+def _image_bounds() -> rrb.VisualBounds2D:
+    return rrb.VisualBounds2D(x_range=[0, WIDTH], y_range=[0, HEIGHT])
+
+
+def _image_border(rec, entity: str) -> None:
+    rec.log(entity, rr.Boxes2D(mins=[[0, 0]], sizes=[[WIDTH, HEIGHT]], colors=[[200, 200, 200]]), static=True)
+
+
+# --- reconstruction ---------------------------------------------------------------------
+
+def reconstruction_entity(case: str, column: int, series: str) -> str:
+    channel = layout.CHANNELS[column]
+    block, name = channel.split(".", 1)
+    return f"reconstruction/{case}/{block}/{name}/{series}"
+
+
+def reconstruction_blueprint(cases, norm: Normalisation) -> rrb.Blueprint:
+    tabs = []
+    for case in cases:
+        views = [rrb.TimeSeriesView(origin=f"reconstruction/{case}/{b.name}",
+                                    name=f"{case}: {b.name} ({norm.units[b.start]})")
+                 for b in layout.BLOCKS.values() if b.time == "t"]
+        tabs.append(rrb.Grid(*views, name=case, grid_columns=2))
+    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=False)
+
+
+def write_reconstruction(path, model, rows, samples, masks: dict[str, np.ndarray], norm: Normalisation) -> dict:
+    truth = norm.denormalise(rows)
+    preds = reconstruct_cases(model, rows, masks, norm)
+    idx = {"step": np.arange(len(rows)), "sample": np.asarray(samples)}
+
+    def fill(rec):
+        for case, (mean, std) in tqdm(preds.items(), desc="reconstruction.rrd", unit="case"):
+            for c in range(layout.DIM):
+                base = reconstruction_entity(case, c, "x").rsplit("/", 1)[0]
+                _band(rec, base, idx, truth[:, c], mean[:, c], std[:, c])
+
+    return save(path, reconstruction_blueprint(list(masks), norm), fill, "reconstruction")
+
+
+# --- prediction -------------------------------------------------------------------------
+
+def write_prediction(path, one: pd.DataFrame, multi: pd.DataFrame, every: int = 1) -> dict:
+    sources = list(dict.fromkeys(list(one["source"].astype(str)) + list(multi["source"].astype(str))))
+
+    def fill(rec):
+        for src in tqdm(sources, desc="prediction.rrd", unit="source"):
+            d = one[one["source"].astype(str) == src].sort_values("sample")
+            idx = {"sample": d["sample"].to_numpy()}
+            for v in I.V:
+                m, s = d[f"mean.{v}"].to_numpy(float), d[f"std.{v}"].to_numpy(float)
+                _band(rec, f"prediction/one_step/{src}/{v}", idx, d[f"true.{v}"].to_numpy(float), m, s)
+            dm = multi[multi["source"].astype(str) == src]
+            starts = np.sort(dm["start"].unique())[::every]
+            for eye in I.EYES:
+                _image_border(rec, f"prediction/multi_step/{src}/{eye}/image")
+            for start, g in dm[dm["start"].isin(starts)].groupby("start", sort=True):
+                g = g.sort_values("step")
+                rec.set_time("start", sequence=int(start))
+                for eye, (x, y) in I.EYES.items():
+                    base = f"prediction/multi_step/{src}/{eye}"
+                    rec.log(f"{base}/true", rr.LineStrips2D([g[[f"true.{x}", f"true.{y}"]].to_numpy(float)],
+                                                            colors=[STYLE["true"][0]]))
+                    mean = g[[f"mean.{x}", f"mean.{y}"]].to_numpy(float)
+                    rec.log(f"{base}/mean", rr.LineStrips2D([mean], colors=[STYLE["mean"][0]]))
+                    std = 0.5 * (g[f"std.{x}"].to_numpy(float) + g[f"std.{y}"].to_numpy(float))
+                    rec.log(f"{base}/std", rr.Points2D(mean, radii=std, colors=[[*STYLE["upper"][0], 90]]))
+
+    views = []
+    for src in sources:
+        views.append(rrb.Vertical(
+            rrb.Horizontal(*[rrb.Spatial2DView(origin=f"prediction/multi_step/{src}/{eye}", name=f"{src}: {I.EYE_NAMES[eye]} eye, rollout",
+                                               visual_bounds=_image_bounds()) for eye in I.EYES]),
+            rrb.Grid(*[rrb.TimeSeriesView(origin=f"prediction/one_step/{src}/{v}", name=f"{src}: one step, {v} (px)")
+                       for v in I.V], grid_columns=2),
+            name=src))
+    return save(path, rrb.Blueprint(rrb.Tabs(*views)), fill, "prediction")
+
+
+# --- imitation --------------------------------------------------------------------------
+
+def replay_links(q_deg: np.ndarray, links) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """The recorded joint angles (T x 4, layout.JOINTS order, deg) replayed through the iCub
+    model in PyBullet DIRECT: link -> (T x 3 positions, T x 3 x 3 rotations), world frame."""
+    import pybullet as p
+
+    from pipeline.simulation.robot import Robot
+
+    client = p.connect(p.DIRECT)
+    try:
+        robot = Robot(client, rigid_body=True)
+        unknown = [l for l in links if l not in robot.link]
+        if unknown:
+            raise DataError("report.arm_links", f"the iCub model has no link '{unknown[0]}'", column=unknown[0])
+        out = {l: (np.empty((len(q_deg), 3)), np.empty((len(q_deg), 3, 3))) for l in links}
+        for i, q in enumerate(q_deg):
+            robot.reset_pose(dict(zip(layout.JOINTS, map(float, q))))
+            for l in links:
+                pos, rot = robot.link_pose(robot.link[l])
+                out[l][0][i], out[l][1][i] = pos, rot
+        return out
+    finally:
+        p.disconnect(client)
+
+
+def _link_geometry(links, meshes: bool) -> dict:
+    if not meshes:
+        return {}
+    from pipeline.simulation.robot import link_mesh
+
+    out = {}
+    for l in links:
+        try:
+            out[l] = link_mesh(l)
+        except (StopIteration, AttributeError, ValueError, OSError):
+            log.warning("link %s: no usable visual mesh, drawn as axes only", l)
+    return out
+
+
+def _step_of(times: np.ndarray, steps: np.ndarray, t: float) -> int:
+    """The last step at or before time t (the first if t is before every step)."""
+    i = int(np.searchsorted(times, t, side="right")) - 1
+    return int(steps[max(i, 0)])
+
+
+def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links, meshes: bool = True) -> dict:
+    geometry = _link_geometry(links, meshes)
+    runs = list(traj.groupby(["target", "controller"], sort=False))
+    targets = list(dict.fromkeys(traj["target"].astype(str)))
+    # the target is drawn once, from its longest run (a run may stop early)
+    target_run = {}
+    for (target, ctrl), g in runs:
+        if len(g) > len(target_run.get(target, ((), ()))[1]):
+            target_run[target] = (ctrl, g)
+
+    # every run's q replayed in one PyBullet client (loading the iCub costs more than the replay)
+    runs = [(key, g.sort_values("step")) for key, g in runs]
+    q_all = np.concatenate([g[[f"q.{j}" for j in layout.JOINTS]].to_numpy(float) for _, g in runs])
+    poses_all = replay_links(q_all, links)
+    bounds = np.cumsum([0] + [len(g) for _, g in runs])
+
+    def fill(rec):
+        for r, ((target, ctrl), g) in enumerate(tqdm(runs, desc="imitation.rrd", unit="run")):
+            steps = g["step"].to_numpy(np.int64)
+            idx = {"step": steps, "time": g["time"].to_numpy(float)}
+            colour = CONTROLLER_COLOURS.get(str(ctrl), [148, 103, 189])
+            base = f"imitation/{target}/{ctrl}"
+            for v in I.V:
+                _style(rec, f"{base}/v/{v}/target", "target")
+                _scalars(rec, f"{base}/v/{v}/target", idx, g[f"target.v.{v}"].to_numpy(float))
+                rec.log(f"{base}/v/{v}/executed", rr.SeriesLines(colors=[colour], names=[f"{ctrl} executed"]), static=True)
+                _scalars(rec, f"{base}/v/{v}/executed", idx, g[f"v.{v}"].to_numpy(float))
+                rec.log(f"{base}/v/{v}/true", rr.SeriesLines(colors=[colour], widths=[0.7], names=[f"{ctrl} true"]), static=True)
+                _scalars(rec, f"{base}/v/{v}/true", idx, g[f"v_true.{v}"].to_numpy(float))
+            for eye, (x, y) in I.EYES.items():
+                img = f"imitation/{target}/{eye}"
+                _image_border(rec, f"{img}/image")
+                tgt = g[[f"target.v.{x}", f"target.v.{y}"]].to_numpy(float)
+                exe = g[[f"v.{x}", f"v.{y}"]].to_numpy(float)
+                draw_target = target_run[target][0] == ctrl
+                if draw_target:
+                    rec.log(f"{img}/target/path", rr.LineStrips2D([tgt[np.isfinite(tgt).all(1)]], colors=[TARGET_COLOUR]), static=True)
+                rec.log(f"{img}/{ctrl}/path", rr.LineStrips2D([exe[np.isfinite(exe).all(1)]], colors=[colour]), static=True)
+                for k, s in enumerate(steps):
+                    rec.set_time("step", sequence=int(s))
+                    rec.set_time("time", duration=float(idx["time"][k]))
+                    if draw_target:
+                        rec.log(f"{img}/target/now", rr.Points2D(tgt[k:k + 1] if np.isfinite(tgt[k]).all() else np.empty((0, 2)),
+                                                                 colors=[TARGET_COLOUR], radii=[3.0]))
+                    rec.log(f"{img}/{ctrl}/now", rr.Points2D(exe[k:k + 1] if np.isfinite(exe[k]).all() else np.empty((0, 2)),
+                                                             colors=[colour], radii=[3.0]))
+            poses = {l: (pos[bounds[r]:bounds[r + 1]], rot[bounds[r]:bounds[r + 1]]) for l, (pos, rot) in poses_all.items()}
+            from pipeline.simulation.robot import HAND_LINK
+
+            hand = poses[HAND_LINK if HAND_LINK in poses else links[-1]][0]
+            rec.log(f"{base}/arm/path", rr.LineStrips3D([hand], colors=[colour], radii=[0.002]), static=True)
+            for l in links:
+                ent = f"{base}/arm/{l}"
+                if l in geometry:
+                    verts, tris = geometry[l]
+                    rec.log(f"{ent}/mesh", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
+                                                      albedo_factor=[*colour, 255]), static=True)
+                rec.log(ent, rr.TransformAxes3D(0.03), static=True)
+                pos, rot = poses[l]
+                rec.send_columns(ent, indexes=[rr.TimeColumn("step", sequence=steps),
+                                               rr.TimeColumn("time", duration=idx["time"])],
+                                 columns=rr.Transform3D.columns(translation=pos, mat3x3=rot))
+            if notes is not None:
+                n = notes[(notes["target"].astype(str) == str(target)) & (notes["controller"].astype(str) == str(ctrl))]
+                times = idx["time"]
+                for _, row in n.sort_values("time").iterrows():
+                    rec.set_time("step", sequence=_step_of(times, steps, float(row["time"])))
+                    rec.set_time("time", duration=float(row["time"]))
+                    rec.log(f"{base}/keys", rr.TextLog(f"{ctrl}: note {int(row['note'])} (velocity {float(row['velocity']):g})"))
+
+    tabs = []
+    for target in targets:
+        tabs.append(rrb.Vertical(
+            rrb.Horizontal(
+                *[rrb.Spatial2DView(origin=f"imitation/{target}/{eye}", name=f"{target}: {I.EYE_NAMES[eye]} eye",
+                                    visual_bounds=_image_bounds()) for eye in I.EYES],
+                rrb.Spatial3DView(origin=f"imitation/{target}", name=f"{target}: arm (replayed q)",
+                                  contents=[f"+ imitation/{target}/*/arm/**"])),
+            rrb.Horizontal(
+                rrb.Grid(*[rrb.TimeSeriesView(origin=f"imitation/{target}", name=f"{target}: {v} (px)",
+                                              contents=[f"+ imitation/{target}/*/v/{v}/**"]) for v in I.V], grid_columns=2),
+                rrb.TextLogView(origin=f"imitation/{target}", name=f"{target}: keys played",
+                                contents=[f"+ imitation/{target}/*/keys"]),
+                column_shares=[3, 1]),
+            name=target))
+    return save(path, rrb.Blueprint(rrb.Tabs(*tabs)), fill, "imitation")
+
+
+# --- tracking ---------------------------------------------------------------------------
+
+def write_tracking(path, mcap, frames: pd.DataFrame, samples: int, jpeg_quality: int = 80) -> dict:
+    import cv2
+
+    from pipeline.perception import recording as R
+
+    info = R.babble_info(R.check(mcap, topics=[R.image_topic(e) for e in R.EYES])["metadata"])
+    fps = float(info["sample_rate"] or 4.0)
+    frames = frames.set_index("sample")
+    sides = {eye: R.SIDE[eye] for eye in R.EYES}
+
+    def fill(rec):
+        for eye, side in sides.items():
+            x, y = I.EYES[side]
+            base = f"tracking/{side}"
+            n = 0
+            for t_ns, img in tqdm(R.iter_images(mcap, eye), desc=f"tracking.rrd {eye}", unit="frame", total=samples):
+                sample = int(np.rint(t_ns * fps / 1e9))
+                if n >= samples:
+                    break
+                n += 1
+                rec.set_time("sample", sequence=sample)
+                rec.set_time("time", duration=t_ns / 1e9)
+                ok, jpg = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
+                rec.log(f"{base}/image", rr.EncodedImage(contents=jpg.tobytes(), media_type="image/jpeg"))
+                if sample not in frames.index:
+                    raise DataError("frames", f"no row for sample {sample} (image at {t_ns} ns, {eye} eye)", column="sample")
+                row = frames.loc[sample]
+                tr = np.array([row[f"v.{x}"], row[f"v.{y}"]], dtype=float)
+                tru = np.array([row[f"v_true.{x}"], row[f"v_true.{y}"]], dtype=float)
+                rec.log(f"{base}/tracked", rr.Points2D(tr[None] if np.isfinite(tr).all() else np.empty((0, 2)),
+                                                       colors=[[44, 160, 44]], radii=[3.0], labels=["tracked"]))
+                rec.log(f"{base}/true", rr.Points2D(tru[None] if np.isfinite(tru).all() else np.empty((0, 2)),
+                                                    colors=[[214, 39, 40]], radii=[2.0], labels=["true"]))
+                if np.isfinite(tr).all() and np.isfinite(tru).all():
+                    rec.log(f"{base}/error_px", rr.Scalars(float(np.hypot(*(tr - tru)))))
+            if n == 0:
+                raise DataError(mcap, f"topic '{R.image_topic(eye)}' has no image", column=R.image_topic(eye))
+
+    bp = rrb.Blueprint(rrb.Vertical(
+        rrb.Horizontal(*[rrb.Spatial2DView(origin=f"tracking/{s}", name=f"{e} eye: tracked (green), true (red)",
+                                           contents=[f"+ tracking/{s}/image", f"+ tracking/{s}/tracked", f"+ tracking/{s}/true"])
+                         for e, s in sides.items()]),
+        rrb.TimeSeriesView(origin="tracking", name="tracking error (px)", contents=["+ tracking/*/error_px"]),
+        row_shares=[3, 1]))
+    return save(path, bp, fill, "tracking")
