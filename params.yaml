@@ -95,3 +95,15 @@ predict:
   horizons: [1, 10, 20, 50]   # steps ahead scored (open loop: the reconstruction fed back as t-1)
   input_case: vision_only     # seen at the start: v_t, v_prev
   shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills
+
+# --- report: rerun recordings, figures and the report page (pipeline/report/config.py) ---
+report:
+  reconstruction_cases: [complete, vision_only]  # reconstruction.rrd and figure: input cases drawn
+  figure_rows: [0, 160]  # reconstruction figure: test rows [start, stop) (the first contiguous run)
+  tracking_samples: 200  # tracking.rrd: the first N samples' stereo images
+  jpeg_quality: 80       # tracking.rrd: images re-encoded as JPEG
+  multi_step_every: 1    # prediction.rrd: every n-th rollout start logged
+  multi_step_start: 0    # multi-step figure: which rollout of the self source
+  dpi: 110
+  arm_links: [r_shoulder_3, r_elbow_1, r_forearm, r_wrist_1, r_hand]  # imitation.rrd: links drawn in 3D
+  meshes: true           # false: axes per link instead of its visual mesh
