@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -28,7 +29,7 @@ WIDTH, HEIGHT = 320, 240
 
 def _save(fig, path, dpi: int) -> Path:
     path = Path(path)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))  # room for the suptitle
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=dpi)
     plt.close(fig)
@@ -182,16 +183,25 @@ def comparison(path, result: dict, dpi: int = 110) -> Path:
     models = result["models"]
     fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 0.45 * len(models) + 1.6), sharey=True)
     y = np.arange(len(models))
+    values = [m["scores"][c][k] for m in models for c in CASES for k in ("q1", "median", "q3")]
+    values += [m["paper"][c]["median"] for m in models if m.get("paper") for c in CASES]
+    values = [v for v in values if v > 0]
+    lo = 10.0 ** np.floor(np.log10(min(values))) if values else 1e-2
+    hi = 10.0 ** np.ceil(np.log10(max(values))) if values else 1e2
     for ax, c in zip(axes, CASES):
         med = np.array([m["scores"][c]["median"] for m in models])
         q1 = np.array([m["scores"][c]["q1"] for m in models])
         q3 = np.array([m["scores"][c]["q3"] for m in models])
-        ax.barh(y, med, color="tab:blue", height=0.6, label="ours (median)")
+        ax.barh(y, np.maximum(med, lo) - lo, left=lo, color="tab:blue", height=0.6, label="ours (median)")
         ax.errorbar(med, y, xerr=[med - q1, q3 - med], fmt="none", ecolor="black", capsize=3, label="[Q1; Q3]")
         paper = [(i, m["paper"][c]["median"]) for i, m in enumerate(models) if m.get("paper")]
         if paper:
             ax.scatter([p for _, p in paper], [i for i, _ in paper], marker="D", color="tab:red", zorder=3, label="paper")
         ax.set_xscale("log")
+        ax.set_xlim(lo, hi)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        for x, v in zip(med, y):
+            ax.text(x * 1.15, v - 0.32, f"{x:.2f}", fontsize=7)
         ax.set_title(CASE_LABELS[c], fontsize=10)
         ax.set_xlabel("MSE% (log)", fontsize=8)
         ax.tick_params(labelsize=8)
