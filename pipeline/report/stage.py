@@ -44,6 +44,9 @@ def add_arguments(parser) -> None:
     a("--comparison-table", default="reports/tables/comparison.md")
     a("--comparison", default="reports/metrics/comparison.json")
     a("--tracking", default="reports/metrics/tracking.json")
+    a("--tracking-others", nargs="*", default=["reports/metrics/tracking_piano_human.json",
+                                               "reports/metrics/tracking_free_motion.json"],
+      help="the tracker's scores on the other agents' recordings (same schema as --tracking)")
     a("--prediction", default="reports/metrics/prediction.json")
     a("--one-step", default="reports/predictions/one_step.parquet")
     a("--multi-step", default="reports/predictions/multi_step.parquet")
@@ -81,6 +84,15 @@ def build(args, cfg) -> tuple[str, list[Path], dict]:
                    "reports no tracking error. From "
                    f"[`{page.rel(args.tracking)}`]({page.rel(args.tracking)}):", "", *PG.tracking_table(tr, args.tracking), ""]
         s.links.append(Path(args.tracking))
+    for path in args.tracking_others or []:
+        other, why = I.optional(path, I.metrics, "the `track` stage on an observed recording writes it")
+        name = Path(path).stem.removeprefix("tracking_")
+        if other is None:
+            page.missing(s, f"Tracking of {name}", why)
+            continue
+        s.body += [f"Tracking the other agent `{other.get('agent', name)}` (its hand seen through the robot's eyes), from "
+                   f"[`{page.rel(path)}`]({page.rel(path)}):", "", *PG.tracking_table(other, path), ""]
+        s.links.append(Path(path))
 
     # --- reconstruction
     s = page.section("Reconstruction (Table 2)")

@@ -72,6 +72,7 @@ def inputs(small, tmp_path_factory):
                  "--model", f"vae={p['metrics'] / 'reconstruction.json'}", "--out", str(p["tables"] / "comparison.md"),
                  "--json", str(p["metrics"] / "comparison.json"), "--chart", str(p["tables"] / "comparison.svg")]) == 0
     (p["metrics"] / "tracking.json").write_text(json.dumps(tracking_metrics()))
+    (p["metrics"] / "tracking_piano_human.json").write_text(json.dumps({**tracking_metrics(), "agent": "piano_human"}))
     (p["metrics"] / "imitation.json").write_text(json.dumps(imitation_metrics()))
     traj, _ = imitation_tables()
     write(p["im"] / "trajectories.parquet", traj)
@@ -87,6 +88,7 @@ def inputs(small, tmp_path_factory):
             "--reconstruction-table", str(p["tables"] / "reconstruction.md"),
             "--summary-table", str(p["tables"] / "summary.md"), "--comparison-table", str(p["tables"] / "comparison.md"),
             "--comparison", str(p["metrics"] / "comparison.json"), "--tracking", str(p["metrics"] / "tracking.json"),
+            "--tracking-others", str(p["metrics"] / "tracking_piano_human.json"),
             "--prediction", str(p["metrics"] / "prediction.json"), "--one-step", str(p["pred"] / "one_step.parquet"),
             "--multi-step", str(p["pred"] / "multi_step.parquet"), "--imitation", str(p["metrics"] / "imitation.json"),
             "--trajectories", str(p["im"] / "trajectories.parquet"), "--dvclive", str(d / "dvclive"),
@@ -123,6 +125,7 @@ def test_the_page_links_every_figure_and_table_and_they_exist(inputs, built):
     for table in ("reconstruction.md", "comparison.md", "summary.md"):
         assert (inputs["paths"]["tables"] / table).resolve() in names
     assert (inputs["paths"]["metrics"] / "tracking.json").resolve() in names
+    assert (inputs["paths"]["metrics"] / "tracking_piano_human.json").resolve() in names
     assert "not available" not in built.read_text().split("## Recordings")[0]
 
 
@@ -146,12 +149,14 @@ def test_missing_inputs_leave_sections_not_available(inputs, tmp_path):
     args = opt(args, "--imitation", str(tmp_path / "none3.json"))
     args = opt(args, "--trajectories", str(tmp_path / "none4.parquet"))
     args = opt(args, "--comparison-table", str(tmp_path / "none.md"))
+    args = opt(args, "--tracking-others", str(tmp_path / "tracking_free_motion.json"))
     page = tmp_path / "README.md"
     assert main(["report", *args, "--out", str(page), "--figures", str(tmp_path / "figures")]) == 0
     text = page.read_text()
     assert "*Prediction scores: not available: " in text and "none.json` does not exist" in text
     assert "*Imitation figures: not available: " in text
     assert "*Comparison table: not available: " in text
+    assert "*Tracking of free_motion: not available: " in text
     assert not (tmp_path / "figures" / "prediction_one_step.png").exists()
     assert all(p.exists() for p in linked(page))
 
