@@ -232,6 +232,8 @@ def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links,
     bounds = np.cumsum([0] + [len(g) for _, g in runs])
 
     def fill(rec):
+        for target in targets:  # the simulation's world frame: z up (pipeline/simulation)
+            rec.log(f"imitation/{target}", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for r, ((target, ctrl), g) in enumerate(tqdm(runs, desc="imitation.rrd", unit="run")):
             steps = g["step"].to_numpy(np.int64)
             idx = {"step": steps, "time": g["time"].to_numpy(float)}
