@@ -193,8 +193,8 @@ def build(args, cfg) -> tuple[str, list[Path], dict]:
         b = I.get(im, args.imitation, "targets").get("babbling", {})
         if "model" in b and "cartesian" in b:
             pi = im.get("paper", {}).get("babbling", {})
-            s.body += [f"The robot follows a target trajectory in its eyes: on held-out babbling targets the learned model "
-                       f"ends {PG.f2(b['model'].get('px_mean'))} px from the target per eye (MSE% "
+            s.body += [f"The robot follows a target trajectory in its eyes: on held-out babbling targets the learned model's hand is on average "
+                       f"{PG.f2(b['model'].get('px_mean'))} px from the target per eye (MSE% "
                        f"{PG.f2(b['model'].get('mse_percent'), 3)}, paper {pi.get('model', '-')}), the Cartesian "
                        f"controller {PG.f2(b['cartesian'].get('px_mean'))} px (MSE% {PG.f2(b['cartesian'].get('mse_percent'), 3)}, "
                        f"paper {pi.get('cartesian', '-')}).", ""]
