@@ -107,3 +107,30 @@ report:
   dpi: 110
   arm_links: [r_shoulder_3, r_elbow_1, r_forearm, r_wrist_1, r_hand]  # imitation.rrd: links drawn in 3D
   meshes: true           # false: axes per link instead of its visual mesh
+
+# --- observe: other agents seen through the robot's eyes (pipeline/capture/observe.py) ---
+# Scene (eyes, renderer, image format, rates, keyboard) from babble:; the robot's arm rests out of view.
+observe:
+  seed: 0
+  agents: [piano_human, free_motion]
+  piano_human:           # a person's right arm (simulation/assets/human_arm.urdf) across the keyboard
+    melody: [64, 62, 60, 62, 64, 64, 64, 62, 62, 64, 67, 67]  # MIDI notes asked (E D C D E E E D D E G G)
+    note_period: 5.0     # s per note: move, wait, press, hold, release, pause
+    move_time: 1.4       # s from one key's hover point to the next
+    press_time: 0.5      # s down, and again up
+    hold: 0.8            # s at the bottom
+    hover_height: 0.04   # m above the key tops between notes
+    press_depth: 0.013   # m below the key top the fingertip aims for (key travel 0.010, sounds past 0.006)
+    jitter: 0.01         # m, per note: press point along the key, hover height
+    lead_in: 3.0         # s
+    lead_out: 3.0        # s
+    shoulder_position: [-0.80, 0.22, 0.40]  # m, world: the person's right shoulder
+    rest_position: [-0.38, 0.20, 0.12]      # m, world: the fingertip before and after
+  free_motion:           # a gloved hand (simulation/assets/glove.urdf) moving in the air
+    duration: 90.0       # s
+    centre: [-0.43, 0.15, 0.17]     # m, world: the middle of the path
+    amplitude: [0.14, 0.20, 0.10]   # m, largest excursion per axis
+    components: 3        # sines per axis
+    min_frequency: 0.02  # Hz
+    max_frequency: 0.10  # Hz
+    turn_deg: [30.0, 20.0, 35.0]    # yaw, pitch, roll excursions of the hand

@@ -17,6 +17,7 @@ from pipeline.errors import PipelineError
 COMMANDS: dict[str, tuple[str, str]] = {
     "babble": ("pipeline.capture.babble", "motor babbling in PyBullet, recorded to MCAP"),
     "summary": ("pipeline.capture.summary", "print a summary of an MCAP recording"),
+    "observe": ("pipeline.capture.observe", "the robot watches other agents (a pianist, a free hand): one MCAP each"),
     "track": ("pipeline.perception.track", "track the hand in both eyes of a recording; frames.parquet"),
     "dataset": ("pipeline.dataset.build", "frames.parquet -> normalised, split, augmented train/test parquet"),
     "prepare": ("pipeline.dataset.prepare", "turn an authors' .mat file into train/test parquet"),

@@ -117,14 +117,25 @@ def _stamp(msg_timestamp, t_ns: int) -> None:
 class Recording:
     """An MCAP file being written: register once, then ``proto`` / ``json`` per message."""
 
-    def __init__(self, stream, chunk_size: int = 1024 * 1024):
+    def __init__(self, stream, chunk_size: int = 1024 * 1024, topics=None):
+        """``topics``: the topics to register (default: every one, the babbling file's);
+        writing to another is a KeyError. Each keeps the schema it has in the babbling file."""
+        if topics is not None:
+            unknown = sorted(set(topics) - set(PROTO_TOPICS) - set(JSON_SCHEMAS))
+            if unknown:
+                raise ValueError(f"unknown topics {unknown}")
+        wanted = lambda topic: topics is None or topic in topics
         self._writer = Writer(stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="", library=LIBRARY)
         self._channels: dict[str, int] = {}
         for topic, cls in PROTO_TOPICS.items():
+            if not wanted(topic):
+                continue
             schema = register_schema(self._writer, cls)
             self._channels[topic] = self._writer.register_channel(topic, "protobuf", schema)
         for topic, (name, schema) in JSON_SCHEMAS.items():
+            if not wanted(topic):
+                continue
             sid = self._writer.register_schema(name, "jsonschema",
                                                json.dumps(schema, sort_keys=True).encode())
             self._channels[topic] = self._writer.register_channel(topic, "json", sid)

@@ -67,14 +67,41 @@ class CaptureStats:
                 "sound": self.sound / n, "clipped": self.clipped / n}
 
 
-def _ns(t: float) -> int:
+def ns(t: float) -> int:
+    """Seconds -> integer nanoseconds (the recordings' clock)."""
     return int(round(t * 1e9))
 
 
-def _write_static(rec: mcap_io.Recording, cfg: BabbleConfig, eyes) -> None:
+def write_eye_transforms(rec: mcap_io.Recording, eyes) -> None:
+    """/tf at t = 0: world -> each eye's optical frame."""
     for name, eye in eyes.items():
         quat = _quat_from_matrix(eye.rotation)
         rec.proto("/tf", mcap_io.frame_transform(0, "world", f"{name}_eye", eye.position, quat), 0)
+
+
+def camera_metadata(cfg: BabbleConfig, eyes) -> str:
+    """The eyes' intrinsics, tilt, version and poses (a metadata value, JSON)."""
+    return json.dumps({"width": cameras.WIDTH, "height": cameras.HEIGHT, "fx": cameras.FX,
+                       "fy": cameras.FY, "cx": cameras.CX, "cy": cameras.CY,
+                       "baseline_m": 2 * cameras.HALF_BASELINE,
+                       "eye_tilt_deg": cfg.eye_tilt, "eye_version_deg": cfg.eye_version,
+                       "poses": {n: {"position": e.position.tolist(),
+                                     "rotation": e.rotation.tolist()} for n, e in eyes.items()}})
+
+
+def keyboard_metadata(cfg: BabbleConfig) -> str:
+    """The keyboard's notes, position and geometry (a metadata value, JSON)."""
+    return json.dumps({"notes": piano.notes(), "position_m": list(cfg.keyboard_position),
+                       "key_pitch_m": piano.KEY_PITCH, "key_length_m": piano.KEY_LENGTH,
+                       "travel_m": piano.TRAVEL, "on_fraction": piano.ON_FRACTION,
+                       "off_fraction": piano.OFF_FRACTION})
+
+
+CLOCK = "simulated time since the start of the capture, ns"
+
+
+def _write_static(rec: mcap_io.Recording, cfg: BabbleConfig, eyes) -> None:
+    write_eye_transforms(rec, eyes)
     rec.metadata("babble", {
         "params": json.dumps(cfg.to_dict(), sort_keys=True),
         "seed": cfg.seed,
@@ -82,17 +109,9 @@ def _write_static(rec: mcap_io.Recording, cfg: BabbleConfig, eyes) -> None:
         "model": MODEL,
         "joints": json.dumps(list(JOINTS)),
         "rendered_links": json.dumps(list(RENDERED_LINKS)),
-        "camera": json.dumps({"width": cameras.WIDTH, "height": cameras.HEIGHT, "fx": cameras.FX,
-                              "fy": cameras.FY, "cx": cameras.CX, "cy": cameras.CY,
-                              "baseline_m": 2 * cameras.HALF_BASELINE,
-                              "eye_tilt_deg": cfg.eye_tilt, "eye_version_deg": cfg.eye_version,
-                              "poses": {n: {"position": e.position.tolist(),
-                                            "rotation": e.rotation.tolist()} for n, e in eyes.items()}}),
-        "keyboard": json.dumps({"notes": piano.notes(), "position_m": list(cfg.keyboard_position),
-                                "key_pitch_m": piano.KEY_PITCH, "key_length_m": piano.KEY_LENGTH,
-                                "travel_m": piano.TRAVEL, "on_fraction": piano.ON_FRACTION,
-                                "off_fraction": piano.OFF_FRACTION}),
-        "clock": "simulated time since the start of the capture, ns",
+        "camera": camera_metadata(cfg, eyes),
+        "keyboard": keyboard_metadata(cfg),
+        "clock": CLOCK,
     })
 
 
@@ -105,22 +124,23 @@ def _quat_from_matrix(m: np.ndarray) -> tuple[float, float, float, float]:
     return (float(x), float(y), float(z), float(w))
 
 
-def _write_sample(rec, cfg, eyes, t_ns, state, shot) -> None:
-    q, v, effort, cmd, skin, keys, sounding = state
-    rec.proto("/joint_states", mcap_io.joint_states(t_ns, JOINTS, np.radians(q), np.radians(v), effort), t_ns)
-    rec.json("/joint_commands", {"names": list(JOINTS), **cmd}, t_ns)
+def write_cameras(rec, cfg: BabbleConfig, eyes, t_ns: int, shot) -> None:
+    """Each eye's image and calibration at one sample."""
     for name in eyes:
         frame = f"{name}_eye"
         rec.proto(f"/camera/{name}/image",
                   mcap_io.compressed_image(t_ns, frame, shot[name]["data"], cfg.image_format), t_ns)
         rec.proto(f"/camera/{name}/calibration",
                   mcap_io.camera_calibration(t_ns, frame, cameras.calibration(name)), t_ns)
-    rec.json("/touch", {"taxels": [round(float(a), 6) for a in skin["taxels"]],
-                        "mean": round(skin["mean"], 6), "threshold": cfg.touch_threshold,
-                        "touch": bool(skin["touch"]), "force_n": round(skin["force"], 6),
-                        "contacts": skin["contacts"]}, t_ns)
+
+
+def write_keys(rec, t_ns: int, keys, sounding) -> None:
     rec.json("/piano/keys", {"depression_m": [round(max(-x, 0.0), 6) for x in keys],
                              "sounding": sounding}, t_ns)
+
+
+def write_ground_truth(rec, eyes, t_ns: int, shot) -> None:
+    """The hand's centre (world), exact pixel, depth, in-view and visible centroid per eye."""
     gt = shot["ground_truth"]
     hand = {"frame_id": "world", "position_m": [round(float(x), 6) for x in gt["position"]]}
     for name in eyes:
@@ -132,6 +152,25 @@ def _write_sample(rec, cfg, eyes, t_ns, state, shot) -> None:
                       "visible_u": None if np.isnan(vis_u) else round(vis_u, 4),
                       "visible_v": None if np.isnan(vis_v) else round(vis_v, 4)}
     rec.json("/ground_truth/hand", hand, t_ns)
+
+
+def write_midi(rec, events, physics_rate: float) -> None:
+    for ev in events:
+        rec.json("/midi", {"event": ev.kind, "note": ev.note, "velocity": ev.velocity,
+                           "key": ev.key, "channel": 0}, ns(ev.step / physics_rate))
+
+
+def _write_sample(rec, cfg, eyes, t_ns, state, shot) -> None:
+    q, v, effort, cmd, skin, keys, sounding = state
+    rec.proto("/joint_states", mcap_io.joint_states(t_ns, JOINTS, np.radians(q), np.radians(v), effort), t_ns)
+    rec.json("/joint_commands", {"names": list(JOINTS), **cmd}, t_ns)
+    write_cameras(rec, cfg, eyes, t_ns, shot)
+    rec.json("/touch", {"taxels": [round(float(a), 6) for a in skin["taxels"]],
+                        "mean": round(skin["mean"], 6), "threshold": cfg.touch_threshold,
+                        "touch": bool(skin["touch"]), "force_n": round(skin["force"], 6),
+                        "contacts": skin["contacts"]}, t_ns)
+    write_keys(rec, t_ns, keys, sounding)
+    write_ground_truth(rec, eyes, t_ns, shot)
 
 
 def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> CaptureStats:
@@ -156,7 +195,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
         control = 0  # control updates so far
         for k in range(cfg.samples):
             t = scene.time
-            t_ns = _ns(t)
+            t_ns = ns(t)
             joints, keys = scene.view_state()
             t0 = time.perf_counter()
             renderer.submit(joints, keys)  # a worker renders while we step the physics below
@@ -194,9 +233,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
             shot = renderer.result()
             stats.render_seconds += time.perf_counter() - t0
             _write_sample(rec, cfg, renderer.eyes, t_ns, (q, v, effort, cmd, skin, keys, sounding), shot)
-            for ev in midi:
-                rec.json("/midi", {"event": ev.kind, "note": ev.note, "velocity": ev.velocity,
-                                   "key": ev.key, "channel": 0}, _ns(ev.step / cfg.physics_rate))
+            write_midi(rec, midi, cfg.physics_rate)
 
             stats.samples += 1
             gt = shot["ground_truth"]

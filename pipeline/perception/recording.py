@@ -121,13 +121,59 @@ class Signals:
     dropped: int  # samples without every signal
 
 
+def _truth_arrays(n: int) -> dict:
+    return {e: {"u": np.full(n, np.nan), "v": np.full(n, np.nan), "in_view": np.zeros(n, bool),
+                "hand_pixels": np.zeros(n, dtype=np.int64),
+                "visible_u": np.full(n, np.nan), "visible_v": np.full(n, np.nan)} for e in EYES}
+
+
+def _fill_truth(path, truth: dict, i: int, t: int, gt) -> None:
+    """Row i of the truth arrays from one /ground_truth/hand message."""
+    for e in EYES:
+        g = _field(path, "/ground_truth/hand", t, gt, e)
+        truth[e]["u"][i] = float(_field(path, "/ground_truth/hand", t, g, "u"))
+        truth[e]["v"][i] = float(_field(path, "/ground_truth/hand", t, g, "v"))
+        truth[e]["in_view"][i] = bool(_field(path, "/ground_truth/hand", t, g, "in_view"))
+        truth[e]["hand_pixels"][i] = int(_field(path, "/ground_truth/hand", t, g, "hand_pixels"))
+        for k in ("visible_u", "visible_v"):  # null when no hand pixel is in the image
+            value = g.get(k)
+            truth[e][k][i] = np.nan if value is None else float(value)
+
+
+class _Sound:
+    """The note sounding at each sample, from /piano/keys with /midi for the order."""
+
+    def __init__(self, path, midi: list):
+        self.path = path
+        self.midi = sorted(midi)
+        self.started: dict[int, int] = {}  # note -> log time of its latest note_on
+        self.mi = 0
+
+    def at(self, t: int, keys) -> tuple[int, int]:
+        """(the note sounding at t, -1 silent; how many notes sound)."""
+        midi = self.midi
+        while self.mi < len(midi) and midi[self.mi][0] <= t:
+            if midi[self.mi][1] == "note_on":
+                self.started[int(midi[self.mi][2])] = midi[self.mi][0]
+            self.mi += 1
+        sounding = [int(s) for s in _field(self.path, "/piano/keys", t, keys, "sounding")]
+        if not sounding:
+            return -1, 0
+        # several at once: the one struck last, as a MIDI monophonic voice would
+        return max(sounding, key=lambda s: (self.started.get(s, -1), s)), len(sounding)
+
+
+def _midi_event(path, t, msg) -> tuple:
+    return (t, _field(path, "/midi", t, msg, "event"), _field(path, "/midi", t, msg, "note"))
+
+
 def read_signals(path) -> Signals:
     topics = ["/joint_states", "/joint_commands", "/touch", "/piano/keys", "/midi", "/ground_truth/hand"]
     by: dict[str, dict[int, object]] = {t: {} for t in topics}
     midi = []
     for topic, t, msg in _iter(path, topics):
         if topic == "/midi":
-            midi.append((t, _field(path, topic, t, msg, "event"), _field(path, topic, t, msg, "note")))
+            midi.append(_midi_event(path, t, msg))
         else:
             by[topic][t] = msg
     times = sorted(by["/joint_states"])
@@ -141,12 +187,8 @@ def read_signals(path) -> Signals:
     tmean = np.zeros(n)
     note = np.full(n, -1, dtype=np.int64)
     n_sounding = np.zeros(n, dtype=np.int64)
-    truth = {e: {"u": np.full(n, np.nan), "v": np.full(n, np.nan), "in_view": np.zeros(n, bool),
-                 "hand_pixels": np.zeros(n, dtype=np.int64),
-                 "visible_u": np.full(n, np.nan), "visible_v": np.full(n, np.nan)} for e in EYES}
-    started: dict[int, int] = {}  # note -> log time of its latest note_on
-    mi = 0
-    midi.sort()
+    truth = _truth_arrays(n)
+    sound = _Sound(path, midi)
     for i, t in enumerate(keep):
         js = by["/joint_states"][t]
         names = [j.name for j in js.joints]
@@ -166,25 +208,68 @@ def read_signals(path) -> Signals:
         cycle[i] = int(_field(path, "/joint_commands", t, cmd, "cycle"))
         phase[i] = float(_field(path, "/joint_commands", t, cmd, "phase"))
         tmean[i] = float(_field(path, "/touch", t, by["/touch"][t], "mean"))
-        while mi < len(midi) and midi[mi][0] <= t:
-            if midi[mi][1] == "note_on":
-                started[int(midi[mi][2])] = midi[mi][0]
-            mi += 1
-        sounding = [int(s) for s in _field(path, "/piano/keys", t, by["/piano/keys"][t], "sounding")]
-        n_sounding[i] = len(sounding)
-        if sounding:  # several at once: the one struck last, as a MIDI monophonic voice would
-            note[i] = max(sounding, key=lambda s: (started.get(s, -1), s))
-        gt = by["/ground_truth/hand"][t]
-        for e in EYES:
-            g = _field(path, "/ground_truth/hand", t, gt, e)
-            truth[e]["u"][i] = float(_field(path, "/ground_truth/hand", t, g, "u"))
-            truth[e]["v"][i] = float(_field(path, "/ground_truth/hand", t, g, "v"))
-            truth[e]["in_view"][i] = bool(_field(path, "/ground_truth/hand", t, g, "in_view"))
-            truth[e]["hand_pixels"][i] = int(_field(path, "/ground_truth/hand", t, g, "hand_pixels"))
-            for k in ("visible_u", "visible_v"):  # null when no hand pixel is in the image
-                value = g.get(k)
-                truth[e][k][i] = np.nan if value is None else float(value)
+        note[i], n_sounding[i] = sound.at(t, by["/piano/keys"][t])
+        _fill_truth(path, truth, i, t, by["/ground_truth/hand"][t])
     return Signals(np.array(keep, dtype=np.int64), q, u, cycle, phase, tmean, note, n_sounding, truth, dropped)
+
+
+# --- recordings of other agents (pipeline/capture/observe.py) ---------------------------
+
+OBSERVED_TOPICS = ("/camera/left/image", "/camera/right/image", "/piano/keys", "/midi", "/ground_truth/hand")
+
+
+@dataclass
+class ObservedSignals:
+    """Per-sample signals of an observation (one row per /ground_truth/hand message)."""
+
+    time_ns: np.ndarray  # int64
+    note: np.ndarray  # MIDI note the demonstrator sounds (the latest struck), -1 silent
+    notes_sounding: np.ndarray
+    truth: dict  # the OTHER agent's hand; for scoring only
+    note_ons: list  # [(time ns, note, velocity)] from /midi
+    dropped: int  # samples without every signal
+
+
+def read_observed_signals(path) -> ObservedSignals:
+    topics = ["/piano/keys", "/midi", "/ground_truth/hand"]
+    by: dict[str, dict[int, object]] = {t: {} for t in topics}
+    midi, note_ons = [], []
+    for topic, t, msg in _iter(path, topics):
+        if topic == "/midi":
+            midi.append(_midi_event(path, t, msg))
+            if midi[-1][1] == "note_on":
+                note_ons.append((t, int(midi[-1][2]), int(_field(path, topic, t, msg, "velocity"))))
+        else:
+            by[topic][t] = msg
+    times = sorted(by["/ground_truth/hand"])
+    keep = [t for t in times if t in by["/piano/keys"]]
+    n = len(keep)
+    note = np.full(n, -1, dtype=np.int64)
+    n_sounding = np.zeros(n, dtype=np.int64)
+    truth = _truth_arrays(n)
+    sound = _Sound(path, midi)
+    for i, t in enumerate(keep):
+        note[i], n_sounding[i] = sound.at(t, by["/piano/keys"][t])
+        _fill_truth(path, truth, i, t, by["/ground_truth/hand"][t])
+    return ObservedSignals(np.array(keep, dtype=np.int64), note, n_sounding, truth, note_ons, len(times) - n)
+
+
+def observe_info(metadata: dict) -> dict | None:
+    """From an observation's `observe` metadata record: agent, seed, sample rate, keyboard
+    notes, the notes asked; None for a file without one (a babbling recording)."""
+    if "observe" not in metadata:
+        return None
+    rec = metadata["observe"]
+    try:
+        scene = json.loads(rec.get("scene", "{}"))
+        keyboard = json.loads(rec.get("keyboard", "{}"))
+        demo = json.loads(rec.get("demonstration", "{}"))
+    except json.JSONDecodeError:
+        scene, keyboard, demo = {}, {}, {}
+    seed = rec.get("seed")
+    return {"agent": rec.get("agent"), "seed": int(seed) if seed is not None and seed.isdigit() else seed,
+            "sample_rate": scene.get("sample_rate"), "notes": keyboard.get("notes"),
+            "notes_asked": demo.get("notes_asked", [])}
 
 
 def babble_info(metadata: dict) -> dict:

@@ -3,6 +3,8 @@
 Each eye is tracked in its own process (the eyes are independent). The ground truth is read
 only to fill the ``v_true`` columns and to score the tracker; the tracker never sees it.
 Everything is computed before anything is written, so a bad input leaves no output.
+A recording of another agent (an `observe` metadata record: pipeline/capture/observe.py) is
+tracked by pipeline.perception.observed into an observed table instead.
 """
 
 from __future__ import annotations
@@ -26,10 +28,16 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file with a track: section")
-    parser.add_argument("--input", default="data/raw/babbling.mcap", help="babbling recording (MCAP)")
-    parser.add_argument("--frames", default="data/processed/frames.parquet", help="per-sample table written")
-    parser.add_argument("--meta-dir", default="data/processed/meta", help="info.json and stats.json written here")
-    parser.add_argument("--metrics", default="reports/metrics/tracking.json", help="tracker scores written")
+    parser.add_argument("--input", default="data/raw/babbling.mcap",
+                        help="babbling recording, or an observation of another agent (MCAP)")
+    parser.add_argument("--frames", default=None,
+                        help="per-sample table written (default data/processed/frames.parquet; for an "
+                             "observation, the observed table data/processed/others/<agent>.parquet)")
+    parser.add_argument("--meta-dir", default="data/processed/meta",
+                        help="info.json and stats.json written here (babbling only)")
+    parser.add_argument("--metrics", default=None,
+                        help="tracker scores written (default reports/metrics/tracking.json; for an "
+                             "observation reports/metrics/tracking_<agent>.json)")
 
 
 def track_eye(path: str, eye: str, cfg: C.TrackConfig, position: int = 0, progress: bool = True) -> dict:
@@ -109,6 +117,12 @@ def run(args) -> int:
     cfg = C.load(args.params)
     log.info("track params: %s", cfg)
     path = Path(args.input)
+    if R.observe_info(R.check(path, topics=[])["metadata"]) is not None:  # another agent, observed
+        from pipeline.perception import observed
+
+        return observed.run(args, cfg, path, R.check(path, topics=R.OBSERVED_TOPICS), track_eyes, _align)
+    args.frames = args.frames or "data/processed/frames.parquet"
+    args.metrics = args.metrics or "reports/metrics/tracking.json"
     checked = R.check(path)
     babble = R.babble_info(checked["metadata"])
     fps = float(babble["sample_rate"] or 4.0)

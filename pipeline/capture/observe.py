@@ -1,0 +1,271 @@
+"""`python -m pipeline observe`: the robot watches other agents, recorded to MCAP.
+
+Two demonstrations (pipeline/simulation/others.py), each seen only through the robot's own
+eyes: the babbling's cameras, renderer, image format, sample rate and keyboard (the
+`babble:` section), with the robot's arm at rest out of both views:
+
+- ``piano_human``: a person's arm plays a melody on the keyboard; ``/midi`` holds the
+  notes it sounds (the keys demonstrated).
+- ``free_motion``: a person's gloved hand moves through the air in front of the robot,
+  partly outside the region the robot babbled in.
+
+Each file has the babbling file's camera topics and schemas, ``/tf``, ``/ground_truth/hand``
+(the OTHER agent's hand), ``/piano/keys`` and ``/midi``, and a metadata record ``observe``;
+no robot joint state, command or touch (the robot does not move and its arm is out of
+view). Timing as the babbling capture's (record.py): sample k at k / sample_rate; the
+other agent's command at control_rate, MIDI events at every physics step. The same params
+give the same bytes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pipeline.capture import config as babble_config, mcap_io
+from pipeline.capture.config import BabbleConfig
+from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, ns, scene_config, versions,
+                                     write_cameras, write_eye_transforms, write_ground_truth, write_keys,
+                                     write_midi)
+from pipeline.capture.render_worker import snapshot
+from pipeline.errors import ParamError
+from pipeline.params import from_dict, load_yaml, require
+from pipeline.simulation import others, piano
+from pipeline.simulation.others import FreeMotionConfig, PianoHumanConfig
+
+log = logging.getLogger("pipeline.observe")
+
+SECTION = "observe"
+AGENTS = ("piano_human", "free_motion")
+TOPICS = ("/camera/left/image", "/camera/right/image", "/camera/left/calibration", "/camera/right/calibration",
+          "/tf", "/midi", "/piano/keys", "/ground_truth/hand")
+ARM_REACH = 0.30 + 0.26  # m, shoulder to wrist fully stretched (human_arm.urdf)
+
+
+@dataclass(frozen=True)
+class ObserveConfig:
+    seed: int = 0
+    agents: tuple[str, ...] = AGENTS  # the demonstrations recorded, one file each
+    piano_human: PianoHumanConfig = field(default_factory=PianoHumanConfig)
+    free_motion: FreeMotionConfig = field(default_factory=FreeMotionConfig)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        return json.loads(json.dumps(d))  # tuples -> lists
+
+
+def _vector(key: str, value, n: int, source: str) -> None:
+    require(len(value) == n and all(math.isfinite(v) for v in value), key,
+            f"expected {n} finite numbers, got {list(value)}", source)
+
+
+def from_params(raw: dict, source: str = "params.yaml") -> ObserveConfig:
+    s = SECTION
+    cfg = from_dict(ObserveConfig, raw.get(s), s, source)
+    require(cfg.seed >= 0, f"{s}.seed", "expected an integer >= 0", source)
+    require(len(cfg.agents) > 0, f"{s}.agents", f"expected a non-empty list of {list(AGENTS)}", source)
+    for i, a in enumerate(cfg.agents):
+        require(a in AGENTS, f"{s}.agents[{i}]", f"unknown agent {a!r}; expected one of {list(AGENTS)}", source)
+    require(len(set(cfg.agents)) == len(cfg.agents), f"{s}.agents", "agents must be distinct", source)
+
+    h, k = cfg.piano_human, f"{s}.piano_human"
+    require(len(h.melody) > 0, f"{k}.melody", "expected a non-empty list of MIDI notes", source)
+    for i, note in enumerate(h.melody):
+        require(note in piano.notes(), f"{k}.melody[{i}]",
+                f"note {note} is not on the keyboard; expected one of {piano.notes()}", source)
+    for name in ("move_time", "press_time", "hold", "hover_height", "lead_in", "lead_out"):
+        require(getattr(h, name) > 0, f"{k}.{name}", "expected a number > 0", source)
+    require(h.lead_in > others.PAUSE, f"{k}.lead_in", f"expected more than {others.PAUSE} s", source)
+    least = h.move_time + 2 * h.press_time + h.hold + others.PAUSE
+    require(h.note_period >= least, f"{k}.note_period",
+            f"expected at least move_time + 2 press_time + hold + {others.PAUSE} = {least:g} s", source)
+    on_depth = piano.ON_FRACTION * piano.TRAVEL
+    require(on_depth < h.press_depth <= 0.03, f"{k}.press_depth",
+            f"expected a depth in ({on_depth:g}, 0.03] m (a note sounds past {on_depth:g} m)", source)
+    require(0 <= h.jitter <= 0.02, f"{k}.jitter", "expected a number in [0, 0.02] m", source)
+    _vector(f"{k}.shoulder_position", h.shoulder_position, 3, source)
+    _vector(f"{k}.rest_position", h.rest_position, 3, source)
+
+    f, k = cfg.free_motion, f"{s}.free_motion"
+    require(f.duration > 0, f"{k}.duration", "expected a number > 0 (s)", source)
+    _vector(f"{k}.centre", f.centre, 3, source)
+    _vector(f"{k}.amplitude", f.amplitude, 3, source)
+    require(all(a >= 0 for a in f.amplitude), f"{k}.amplitude", "expected amplitudes >= 0 (m)", source)
+    require(f.components >= 1, f"{k}.components", "expected an integer >= 1", source)
+    require(0 < f.min_frequency <= f.max_frequency <= 1.0, f"{k}.max_frequency",
+            "expected 0 < min_frequency <= max_frequency <= 1 Hz (a smooth, human-like motion)", source)
+    _vector(f"{k}.turn_deg", f.turn_deg, 3, source)
+    require(all(0 <= a <= 90 for a in f.turn_deg), f"{k}.turn_deg", "expected angles in [0, 90] deg", source)
+    return cfg
+
+
+def check_reach(cfg: ObserveConfig, babble: BabbleConfig, source: str = "params.yaml") -> None:
+    """Every point the piano player's wrist is sent to is within its arm's reach."""
+    if "piano_human" not in cfg.agents:
+        return
+    h = cfg.piano_human
+    path, _ = others.piano_plan(h, babble.keyboard_position, np.random.default_rng(0))
+    tip = others.hand_geometry()["fingertip"][0]
+    shoulder = np.asarray(h.shoulder_position)
+    for point in path.points:
+        wrist = point[:3] - others.playing_rotation(yaw_deg=float(point[3])) @ tip
+        d = float(np.linalg.norm(wrist - shoulder))
+        require(0.15 <= d <= ARM_REACH - 0.02, f"{SECTION}.piano_human.shoulder_position",
+                f"the wrist would have to reach {d:.2f} m from the shoulder (the arm reaches 0.15-"
+                f"{ARM_REACH - 0.02:.2f} m) for the fingertip at {np.round(point[:3], 3).tolist()}", source)
+
+
+def load(path) -> tuple[ObserveConfig, BabbleConfig]:
+    """The `observe:` section and the `babble:` one (the scene: eyes, renderer, rates)."""
+    raw = load_yaml(path)
+    babble = babble_config.load(path)
+    cfg = from_params(raw, str(path))
+    check_reach(cfg, babble, str(path))
+    return cfg, babble
+
+
+# --- capture ----------------------------------------------------------------------------
+
+@dataclass
+class ObserveStats:
+    agent: str
+    samples: int = 0
+    in_view: dict = field(default_factory=lambda: {"left": 0, "right": 0})
+    both_in_view: int = 0
+    robot_pixels: int = 0  # robot pixels over every image: 0 (its arm is out of view)
+    notes_asked: list = field(default_factory=list)
+    notes_played: list = field(default_factory=list)  # note_on notes, in order
+    seconds: float = 0.0
+
+
+def samples_of(agent: str, cfg: ObserveConfig, babble: BabbleConfig) -> int:
+    duration = cfg.piano_human.duration() if agent == "piano_human" else cfg.free_motion.duration
+    return int(math.floor(duration * babble.sample_rate + 1e-9)) + 1
+
+
+def make_agent(agent: str, cfg: ObserveConfig, babble: BabbleConfig):
+    rng = np.random.default_rng([cfg.seed, AGENTS.index(agent)])
+    sc = scene_config(babble)
+    if agent == "piano_human":
+        return others.PianoHuman(sc, cfg.piano_human, rng)
+    return others.FreeHand(sc, cfg.free_motion, rng)
+
+
+def _metadata(agent, cfg: ObserveConfig, babble: BabbleConfig, eyes, actor) -> dict:
+    if agent == "piano_human":
+        model = {"urdf": others.HUMAN_ARM_URDF.name, "joints": list(others.HUMAN_JOINTS),
+                 "shoulder_position_m": list(cfg.piano_human.shoulder_position)}
+        demo = {"notes_asked": [{"time": round(t, 6), "note": n, "key": k} for t, n, k in actor.asked]}
+    else:
+        model = {"urdf": others.GLOVE_URDF.name}
+        demo = {"path": "sums of sines per axis (free_motion params), from the seed"}
+    return {
+        "agent": agent,
+        "params": json.dumps(cfg.to_dict(), sort_keys=True),
+        "seed": cfg.seed,
+        "scene": json.dumps(babble.to_dict(), sort_keys=True),  # the babbling's eyes, renderer, rates
+        "versions": json.dumps(versions(), sort_keys=True),
+        "agent_model": json.dumps(model, sort_keys=True),
+        "hand_centre_m": json.dumps([round(float(v), 6) for v in others.hand_centre(
+            others.HUMAN_ARM_URDF if agent == "piano_human" else others.GLOVE_URDF)]),
+        "demonstration": json.dumps(demo, sort_keys=True),
+        "robot_arm_deg": json.dumps(others.ROBOT_REST_DEG, sort_keys=True),
+        "camera": camera_metadata(babble, eyes),
+        "keyboard": keyboard_metadata(babble),
+        "samples": samples_of(agent, cfg, babble),
+        "clock": CLOCK,
+    }
+
+
+def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progress=None) -> ObserveStats:
+    """Record one demonstration to an open binary ``stream``."""
+    stats = ObserveStats(agent)
+    start = time.perf_counter()
+    actor = make_agent(agent, cfg, babble)
+    view = None
+    try:
+        view = others.ObserverView(scene_config(babble), agent, cfg.piano_human.shoulder_position)
+        seen = view.robot_hand_in_view()
+        if any(seen.values()):
+            raise RuntimeError(f"the robot's own hand is in view at its rest pose ({seen})")
+        stats.notes_asked = [n for _, n, _ in actor.asked]
+        rec = mcap_io.Recording(stream, topics=TOPICS)
+        write_eye_transforms(rec, view.eyes)
+        rec.metadata(SECTION, _metadata(agent, cfg, babble, view.eyes, actor))
+        n = samples_of(agent, cfg, babble)
+        for k in range(n):
+            t_ns = ns(actor.time)
+            state, keys = actor.view_state()
+            sounding = actor.sounding()
+            shot = snapshot(view, state, keys, babble.image_format, babble.jpeg_quality)
+            midi = []
+            if k < n - 1:  # the recording ends at the last sample
+                for _ in range(babble.controls_per_sample):
+                    actor.command(actor.time)
+                    for _ in range(babble.steps_per_control):
+                        midi.extend(actor.step())
+            write_cameras(rec, babble, view.eyes, t_ns, shot)
+            write_keys(rec, t_ns, keys, sounding)
+            write_ground_truth(rec, view.eyes, t_ns, shot)
+            write_midi(rec, midi, babble.physics_rate)
+
+            stats.samples += 1
+            gt = shot["ground_truth"]
+            for e in stats.in_view:
+                stats.in_view[e] += bool(gt[e][3])
+            stats.both_in_view += bool(gt["left"][3] and gt["right"][3])
+            stats.robot_pixels += sum(view.robot_pixels_seen.values())
+            stats.notes_played += [ev.note for ev in midi if ev.kind == "note_on"]
+            if progress is not None:
+                progress(1)
+        rec.finish()
+    finally:
+        actor.close()
+        if view is not None:
+            view.close()
+    stats.seconds = time.perf_counter() - start
+    return stats
+
+
+def capture_to(agent: str, cfg: ObserveConfig, babble: BabbleConfig, path, progress=None) -> ObserveStats:
+    """Capture to ``path`` atomically: an interrupted capture leaves nothing there."""
+    with mcap_io.AtomicFile(path) as stream:
+        return capture(agent, cfg, babble, stream, progress=progress)
+
+
+# --- the stage --------------------------------------------------------------------------
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--params", default="params.yaml", help="params file (its observe: and babble: sections)")
+    parser.add_argument("--out-dir", default="data/raw/others", help="one <agent>.mcap per demonstration here")
+
+
+def run(args) -> int:
+    cfg, babble = load(args.params)
+    log.info("observe params %s", json.dumps(cfg.to_dict(), sort_keys=True))
+    log.info("seed %d; scene from babble: %g Hz samples, %s images", cfg.seed, babble.sample_rate, babble.image_format)
+    log.info("versions %s", json.dumps(versions(), sort_keys=True))
+    out = Path(args.out_dir)
+    for agent in cfg.agents:
+        n = samples_of(agent, cfg, babble)
+        with tqdm(total=n, unit="sample", desc=agent) as bar:
+            stats = capture_to(agent, cfg, babble, out / f"{agent}.mcap", progress=bar.update)
+        log.info("wrote %s: %d samples (%.0f s simulated) in %.1f s; hand in view: left %.1f%%, right %.1f%%, "
+                 "both %.1f%%; robot pixels %d", out / f"{agent}.mcap", stats.samples, stats.samples / babble.sample_rate,
+                 stats.seconds, 100 * stats.in_view["left"] / stats.samples,
+                 100 * stats.in_view["right"] / stats.samples, 100 * stats.both_in_view / stats.samples,
+                 stats.robot_pixels)
+        if agent == "piano_human":
+            log.info("notes asked %s; played %s", stats.notes_asked, stats.notes_played)
+    return 0
+
+
+__all__ = ["ObserveConfig", "from_params", "load", "capture", "capture_to", "ParamError"]

@@ -1,0 +1,164 @@
+"""Tracking another agent's hand in an observation (pipeline/capture/observe.py).
+
+`python -m pipeline track --input data/raw/others/piano_human.mcap --frames
+data/processed/others/piano_human.parquet --metrics reports/metrics/tracking_piano_human.json`:
+the track stage sees the recording's `observe` metadata and comes here. The same tracker
+(HandTracker, the same `track:` params) follows the other agent's grey-gloved hand through
+the robot's two eyes; the ground truth fills ``v_true`` and scores it, as for the babbling.
+
+The observed table: one row per sample, the frames schema's columns for the features in
+OBSERVED_FEATURES (names from pipeline.dataset.frames), metadata (key ``pipeline``) with
+``kind: observed``, the agent, fps, the demonstrator's note-ons, the source.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from pipeline.dataset import frames as F, tables
+from pipeline.errors import DataError
+from pipeline.io import sha256, write_json
+from pipeline.perception import recording as R, scoring
+
+log = logging.getLogger(__name__)
+
+KIND = "observed"
+OBSERVED_FEATURES = ("sample", "time", "v", "v_true", "v_features", "lost", "edge", "in_view", "hand_pixels", "s")
+COLUMNS = [c for f in OBSERVED_FEATURES for c in F.columns(f)]
+DESCRIPTIONS = {"v_true": "the other agent's hand centre projected (ground truth; scoring only)",
+                "in_view": "ground truth: the other agent's hand centre projects inside the image",
+                "s": "MIDI note the demonstrator sounds (the latest struck), -1 when silent"}
+
+
+def default_paths(agent: str) -> dict:
+    return {"frames": f"data/processed/others/{agent}.parquet",
+            "metrics": f"reports/metrics/tracking_{agent}.json"}
+
+
+def to_frame(values: dict) -> pd.DataFrame:
+    """feature -> N x k (or N) array -> the observed table, in the frames schema's dtypes."""
+    data = {}
+    for name in OBSERVED_FEATURES:
+        dt, names, _, _ = F.FEATURES[name]
+        a = np.asarray(values[name])
+        a = a.reshape(len(a), -1)
+        if a.shape[1] != max(len(names), 1):
+            raise ValueError(f"feature {name}: {a.shape[1]} columns, expected {max(len(names), 1)}")
+        for col, v in zip(F.columns(name), a.T):
+            data[col] = v.astype(dt)
+    return pd.DataFrame(data)
+
+
+def features_info() -> dict:
+    return {name: {"dtype": dt, "shape": [max(len(names), 1)], "names": list(names) or None, "unit": unit,
+                   "columns": F.columns(name), "description": DESCRIPTIONS.get(name, desc)}
+            for name, (dt, names, unit, desc) in F.FEATURES.items() if name in OBSERVED_FEATURES}
+
+
+def read_observed(path) -> tuple[pd.DataFrame, dict]:
+    """(observed table, metadata); not an observed table, a missing column or a non-finite
+    sample/time is a DataError naming it."""
+    df, meta = tables.read_table(path, COLUMNS, KIND)
+    if meta.get("kind") != KIND:
+        raise DataError(path, f"not an observed table: its metadata says kind {meta.get('kind')!r}, expected {KIND!r}")
+    for key in ("agent", "fps", "notes"):
+        if key not in meta:
+            raise DataError(path, f"observed table metadata lacks '{key}'")
+    for col in ("sample", "time"):
+        a = df[col].to_numpy(dtype=np.float64)
+        if not np.isfinite(a).all():
+            raise DataError(path, "value is not finite", row=int(np.argmin(np.isfinite(a))), column=col)
+    for side in F.EYE_SIDES:
+        lost = df[f"lost.{side}"].to_numpy(bool)
+        for col in (f"v.x_{side}", f"v.y_{side}"):
+            found = np.isfinite(df[col].to_numpy(dtype=np.float64))
+            bad = np.flatnonzero(found == lost)
+            if len(bad):
+                raise DataError(path, f"'{col}' must be NaN exactly where lost.{side}", row=int(bad[0]), column=col)
+    return df, meta
+
+
+def _played_as_asked(asked: list[int], played: list[int]) -> int:
+    """Notes of the melody played in order (longest common subsequence)."""
+    m, n = len(asked), len(played)
+    best = np.zeros((m + 1, n + 1), dtype=int)
+    for i in range(m):
+        for j in range(n):
+            best[i + 1, j + 1] = best[i, j] + 1 if asked[i] == played[j] else max(best[i, j + 1], best[i + 1, j])
+    return int(best[m, n])
+
+
+def run(args, cfg, path: Path, checked: dict, track_eyes, align) -> int:
+    """The track stage for an observation (called by pipeline.perception.track.run)."""
+    info = R.observe_info(checked["metadata"])
+    agent = info["agent"] or path.stem
+    if info["sample_rate"] is None:
+        raise DataError(path, "the `observe` metadata has no scene sample_rate", column="observe")
+    fps = float(info["sample_rate"])
+    frames_path = args.frames or default_paths(agent)["frames"]
+    metrics_path = args.metrics or default_paths(agent)["metrics"]
+    t0 = time.perf_counter()
+    sig = R.read_observed_signals(path)
+    if len(sig.time_ns) == 0:
+        raise DataError(path, "no sample holds both /ground_truth/hand and /piano/keys")
+    if (sig.note >= 0).any() and info["notes"] and not set(sig.note[sig.note >= 0]) <= set(info["notes"]):
+        raise DataError(path, "a sounding note is not one of the keyboard's notes", column="/piano/keys")
+    tracked = track_eyes(path, cfg)
+    eyes = {e: align(path, e, tracked[e], sig.time_ns) for e in R.EYES}
+    seconds = time.perf_counter() - t0
+    use_features = cfg.point == "features"
+    v = np.stack([eyes[e][("fx" if use_features else "x") if ax == 0 else ("fy" if use_features else "y")]
+                  for e in R.EYES for ax in (0, 1)], axis=1)
+    lost = np.stack([eyes[e]["lost"] | (use_features & ~np.isfinite(eyes[e]["fx"])) for e in R.EYES], axis=1)
+    v[np.repeat(lost, 2, axis=1)] = np.nan
+    df = to_frame({
+        "sample": np.rint(sig.time_ns * fps / 1e9).astype(np.int64), "time": sig.time_ns / 1e9, "v": v,
+        "v_true": np.stack([sig.truth[e][k] for e in R.EYES for k in ("u", "v")], axis=1),
+        "v_features": np.stack([eyes[e][k] for e in R.EYES for k in ("fx", "fy")], axis=1),
+        "lost": lost, "edge": np.stack([eyes[e]["edge"] for e in R.EYES], axis=1),
+        "in_view": np.stack([sig.truth[e]["in_view"] for e in R.EYES], axis=1),
+        "hand_pixels": np.stack([eyes[e]["pixels"] for e in R.EYES], axis=1),
+        "s": sig.note,
+    })
+
+    metrics = scoring.score({e: (v[:, 2 * i], v[:, 2 * i + 1], lost[:, i], eyes[e]["edge"], eyes[e]["fx"],
+                                 eyes[e]["fy"], sig.truth[e]) for i, e in enumerate(R.EYES)})
+    asked = [int(a["note"]) for a in info["notes_asked"]]
+    played = [n for _, n, _ in sig.note_ons]
+    metrics.update({"agent": agent, "point": cfg.point, "frames": len(df),
+                    "redetections": {e: int(eyes[e]["redetected"].sum()) for e in R.EYES},
+                    "seconds": round(seconds, 2), "frames_per_second": round(2 * len(df) / seconds, 1),
+                    "notes": {"asked": len(asked), "played": len(played),
+                              "played_as_asked": _played_as_asked(asked, played)}})
+    meta = {"kind": KIND, "agent": agent, "fps": fps, "total_frames": len(df),
+            "notes": [{"time": round(t / 1e9, 6), "note": n, "velocity": vel} for t, n, vel in sig.note_ons],
+            "notes_asked": info["notes_asked"], "source": str(path), "source_sha256": sha256(path),
+            "seed": info["seed"], "keyboard_notes": info["notes"], "tracked_point": cfg.point,
+            "samples_dropped": sig.dropped, "missing_images": {e: eyes[e]["missing_images"] for e in R.EYES},
+            "codebase": "pipeline.perception.observed", "features": features_info()}
+    tables.write_table(frames_path, df, meta)
+    write_json(metrics_path, metrics)
+    log.info("%s: tracked %d samples x 2 eyes in %.1f s -> %s", agent, len(df), seconds, frames_path)
+    for e in (*R.EYES, "overall"):
+        m = metrics[e]
+        vis, mesh = m["visible"], m["mesh_centroid"]
+        log.info("%-7s in view %d, lost in view %s; vs visible centroid: median %s px, p95 %s px; vs centre: "
+                 "median %s px", e, m["frames_in_view"], _pct(m["lost_in_view"]), _px(vis["median_px"]),
+                 _px(vis["p95_px"]), _px(mesh["median_px"]))
+    if asked:
+        log.info("notes asked %d, played %d, played as asked %d", len(asked), len(played),
+                 metrics["notes"]["played_as_asked"])
+    return 0
+
+
+def _px(x) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.2f}%"

@@ -1,0 +1,488 @@
+"""Other agents for the robot to watch: a person playing the piano, a person's hand in the air.
+
+Both wear a grey glove (the iCub hand's 0.9 grey), so that the robot's grey-blob tracker
+finds their hand as it finds its own; the rest of the person (blue shirt, skin) is not grey.
+
+- ``PianoHuman``: a seated adult's right arm (``assets/human_arm.urdf``: 6 joints, adult
+  lengths, its own layout) across the keyboard from the robot, in a physics client with the
+  same dynamic keyboard as the babbling scene. Its fingertip follows a minimum-jerk path
+  (hover above a key, press, hold, release) solved by PyBullet's IK and sent to position
+  motors, so the notes it sounds are the ones the keys detect, as for the robot.
+- ``FreeHand``: a gloved hand with no arm (``assets/glove.urdf``), moved kinematically
+  along sums of low-frequency sines from the seed, partly outside the robot's babbling
+  region (the paper's known/seen/covered case).
+
+``ObserverView`` is the eyes' render client of the babbling (``scene.View``: the same
+cameras and renderer), with the robot's arm put where neither eye sees it
+(``ROBOT_REST_DEG``) and the other agent drawn; its ground truth is the other agent's hand.
+
+World frame: the robot's root (x back, y to the robot's right, z up). The keyboard's key
+tops are at ``keyboard_position``; the person faces the robot (+x).
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pybullet as p
+
+from pipeline.layout import JOINTS
+from pipeline.simulation import cameras, piano
+from pipeline.simulation.piano import Piano
+from pipeline.simulation.robot import WRIST_JOINTS
+from pipeline.simulation.scene import SceneConfig, View
+
+ASSETS = Path(__file__).with_name("assets")
+HUMAN_ARM_URDF = ASSETS / "human_arm.urdf"
+GLOVE_URDF = ASSETS / "glove.urdf"
+HAND_LINK = "hand"
+GLOVE_MATERIAL = "glove"
+
+# The robot's right arm during an observation: hanging beside the body, as its left arm
+# rests (robot.POSE_DEG), so that neither eye sees any of it (tests check both the hand's
+# projection and the segmentation). Wrist joints at 0.
+ROBOT_REST_DEG = {"shoulder_pitch": 0.0, "shoulder_roll": 20.0, "shoulder_yaw": 0.0, "elbow": 15.0}
+
+HUMAN_JOINTS = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation", "elbow",
+                "forearm_pronation", "wrist_flexion")
+# IK rest posture (rad): a relaxed seated player's arm (forearm forward, elbow bent)
+HUMAN_REST = (0.6, 0.15, 0.0, 1.3, 0.0, 0.0)
+HUMAN_FORCE = {"shoulder_flexion": 80.0, "shoulder_abduction": 80.0, "shoulder_rotation": 60.0,
+               "elbow": 60.0, "forearm_pronation": 20.0, "wrist_flexion": 15.0}  # N m, motor limits
+FINGER_PITCH_DEG = 35.0  # the fingers point forward (+x) and this far down while playing
+HAND_YAW_GAIN = 0.6  # the hand's yaw: this share of the shoulder-to-fingertip direction's
+
+
+# --- geometry ---------------------------------------------------------------------------
+
+def _floats(text: str | None, default="0 0 0") -> np.ndarray:
+    return np.array([float(v) for v in (text or default).split()])
+
+
+def hand_geometry(urdf: Path = HUMAN_ARM_URDF) -> dict:
+    """The hand link's glove boxes (link frame): centres, sizes; and its fingertip sphere."""
+    root = ET.parse(urdf).getroot()
+    link = next((l for l in root.findall("link") if l.get("name") == HAND_LINK), None)
+    if link is None:
+        raise ValueError(f"{urdf}: no link '{HAND_LINK}'")
+    boxes = []
+    for vis in link.findall("visual"):
+        box = vis.find("geometry/box")
+        mat = vis.find("material")
+        if box is None or mat is None or mat.get("name") != GLOVE_MATERIAL:
+            raise ValueError(f"{urdf}: the hand's visuals must be glove-coloured boxes")
+        origin = vis.find("origin")
+        if origin is not None and np.any(_floats(origin.get("rpy")) != 0):
+            raise ValueError(f"{urdf}: a hand visual has a rotation, not handled")
+        boxes.append((_floats(origin.get("xyz") if origin is not None else None), _floats(box.get("size"))))
+    tip = None
+    col = link.find("collision")
+    if col is not None:
+        tip = (_floats(col.find("origin").get("xyz")), float(col.find("geometry/sphere").get("radius")))
+    return {"boxes": boxes, "fingertip": tip}
+
+
+def hand_centre(urdf: Path = HUMAN_ARM_URDF) -> np.ndarray:
+    """Volume-weighted centroid of the glove's boxes (hand link frame): the tracked hand point,
+    as the mesh centroid is for the robot's hand."""
+    boxes = hand_geometry(urdf)["boxes"]
+    vol = np.array([np.prod(s) for _, s in boxes])
+    return (np.array([c for c, _ in boxes]) * vol[:, None]).sum(0) / vol.sum()
+
+
+def key_top(i: int, keyboard_position) -> np.ndarray:
+    """World centre of key i's top surface, at rest (piano.keyboard_urdf's layout)."""
+    kp = np.asarray(keyboard_position, dtype=float)
+    y = (i - (piano.NUM_KEYS - 1) / 2) * piano.KEY_PITCH
+    return kp + np.array([(piano.CASE_LENGTH - piano.KEY_LENGTH) / 2, y, 0.0])
+
+
+def playing_rotation(finger_pitch_deg: float = FINGER_PITCH_DEG, yaw_deg: float = 0.0,
+                     roll_deg: float = 0.0) -> np.ndarray:
+    """Hand-frame axes in the world (columns) with the fingers pointing +x turned by yaw
+    (about z), tilted down by pitch, the palm down, then rolled about the fingers."""
+    th, ps, ph = (math.radians(a) for a in (finger_pitch_deg, yaw_deg, roll_deg))
+    fingers = np.array([math.cos(th) * math.cos(ps), math.cos(th) * math.sin(ps), -math.sin(th)])
+    z = -fingers  # the fingers point along the hand's -z
+    palm = np.array([-math.sin(th) * math.cos(ps), -math.sin(th) * math.sin(ps), -math.cos(th)])  # +x: down
+    x = math.cos(ph) * palm + math.sin(ph) * np.cross(z, palm)
+    y = np.cross(z, x)
+    return np.stack([x, y, z], axis=1)
+
+
+def quat_from_matrix(m: np.ndarray) -> tuple[float, float, float, float]:
+    """Rotation matrix -> quaternion (x, y, z, w), robust for any angle."""
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        q = ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s)
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        q = (0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s)
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        q = ((m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s)
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        q = ((m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s)
+    return tuple(float(v) for v in q)
+
+
+# --- paths ------------------------------------------------------------------------------
+
+def min_jerk(s: np.ndarray | float):
+    """The minimum-jerk blend 10 s^3 - 15 s^4 + 6 s^5 of s in [0, 1]."""
+    s = np.clip(s, 0.0, 1.0)
+    return s ** 3 * (10 - 15 * s + 6 * s ** 2)
+
+
+class Waypoints:
+    """A piecewise minimum-jerk path through (time, point) pairs, at rest at every one."""
+
+    def __init__(self, times, points):
+        self.times = np.asarray(times, dtype=float)
+        self.points = np.asarray(points, dtype=float)
+        if len(self.times) < 1 or np.any(np.diff(self.times) < 0):
+            raise ValueError("waypoint times must be non-decreasing")
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1])
+
+    def at(self, t: float) -> np.ndarray:
+        if t <= self.times[0]:
+            return self.points[0].copy()
+        if t >= self.times[-1]:
+            return self.points[-1].copy()
+        i = int(np.searchsorted(self.times, t, side="right")) - 1
+        t0, t1 = self.times[i], self.times[i + 1]
+        b = float(min_jerk((t - t0) / (t1 - t0))) if t1 > t0 else 1.0
+        return self.points[i] + b * (self.points[i + 1] - self.points[i])
+
+
+@dataclass(frozen=True)
+class PianoHumanConfig:
+    melody: tuple[int, ...] = (64, 62, 60, 62, 64, 64, 64, 62, 62, 64, 67, 67)  # MIDI notes asked
+    note_period: float = 5.0  # s from one note's start to the next
+    move_time: float = 1.4  # s to move from one key's hover point to the next
+    press_time: float = 0.5  # s down, and again up
+    hold: float = 0.8  # s held at the bottom
+    hover_height: float = 0.04  # m above the key tops between notes
+    press_depth: float = 0.013  # m below the key top the fingertip aims for (key travel 0.010)
+    jitter: float = 0.01  # m: per note, the press point along the key and the hover height vary by up to this
+    lead_in: float = 3.0  # s from the rest point to the first hover point
+    lead_out: float = 3.0  # s back to the rest point after the last note
+    shoulder_position: tuple[float, ...] = (-0.80, 0.22, 0.40)  # m, world: the person's right shoulder
+    rest_position: tuple[float, ...] = (-0.38, 0.20, 0.12)  # m, world: the fingertip before and after
+
+    def duration(self) -> float:
+        return self.lead_in + len(self.melody) * self.note_period + self.lead_out
+
+
+PAUSE = 0.3  # s at the hover point after a release, before moving on
+
+
+def piano_plan(cfg: PianoHumanConfig, keyboard_position, rng: np.random.Generator) -> tuple[Waypoints, list]:
+    """The fingertip's waypoints (x, y, z in the world, m; the hand's yaw, deg) and the notes
+    asked: [(press start s, note, key)].
+
+    Note i's period starts at lead_in + i note_period (PAUSE before it, the fingertip leaves
+    the previous hover point): it reaches the key's hover point move_time later, waits,
+    goes down (press_time), holds, comes back up (press_time) and pauses PAUSE.
+    """
+    notes = piano.notes()
+    tip_radius = hand_geometry()["fingertip"][1]
+    shoulder = np.asarray(cfg.shoulder_position, dtype=float)
+
+    def posed(point):  # the hand turns towards where it reaches, as the forearm does
+        d = point - shoulder
+        return np.array([*point, HAND_YAW_GAIN * math.degrees(math.atan2(d[1], d[0]))])
+
+    rest = posed(np.asarray(cfg.rest_position, dtype=float))
+    times, points, asked = [0.0, cfg.lead_in - PAUSE], [rest, rest], []
+    for i, note in enumerate(cfg.melody):
+        key = notes.index(note)
+        # the person's end of the key (they face the robot across the keyboard), varied per note
+        along = -piano.KEY_LENGTH / 2 + 0.025 + rng.uniform(-1, 1) * cfg.jitter
+        top = key_top(key, keyboard_position) + np.array([along, 0.0, tip_radius])
+        hover = top + np.array([0.0, 0.0, cfg.hover_height + rng.uniform(0, 1) * cfg.jitter])
+        down = top - np.array([0.0, 0.0, cfg.press_depth])
+        start = cfg.lead_in + i * cfg.note_period
+        press = start + cfg.note_period - PAUSE - 2 * cfg.press_time - cfg.hold
+        hover, down = posed(hover), posed(down)
+        down[3] = hover[3]
+        for tt, pt in ((start + cfg.move_time, hover), (press, hover), (press + cfg.press_time, down),
+                       (press + cfg.press_time + cfg.hold, down), (press + 2 * cfg.press_time + cfg.hold, hover)):
+            times.append(tt)
+            points.append(pt)
+        asked.append((press, int(note), key))
+    end = cfg.lead_in + len(cfg.melody) * cfg.note_period
+    times += [end + max(cfg.lead_out - 0.5, 0.5 * cfg.lead_out), cfg.duration()]
+    points += [rest, rest]
+    return Waypoints(times, points), asked
+
+
+@dataclass(frozen=True)
+class FreeMotionConfig:
+    duration: float = 90.0  # s
+    centre: tuple[float, ...] = (-0.43, 0.15, 0.17)  # m, world: the middle of the hand's path
+    amplitude: tuple[float, ...] = (0.14, 0.20, 0.10)  # m: the path's largest excursion per axis
+    components: int = 3  # sines per axis
+    min_frequency: float = 0.02  # Hz
+    max_frequency: float = 0.10  # Hz
+    turn_deg: tuple[float, ...] = (30.0, 20.0, 35.0)  # yaw, pitch, roll excursions of the hand
+
+
+class FreePath:
+    """A smooth, human-like hand path: per axis a sum of sines of random frequency and phase,
+    scaled so that its largest excursion is the axis' amplitude; the hand turns likewise."""
+
+    def __init__(self, cfg: FreeMotionConfig, rng: np.random.Generator):
+        self.cfg = cfg
+        k = cfg.components
+        self.freq = rng.uniform(cfg.min_frequency, cfg.max_frequency, size=(6, k))
+        self.phase = rng.uniform(0, 2 * math.pi, size=(6, k))
+        weight = rng.uniform(0.5, 1.0, size=(6, k))
+        self.weight = weight / weight.sum(axis=1, keepdims=True)  # |sum| <= 1 on every axis
+        self.scale = np.array([*cfg.amplitude, *cfg.turn_deg], dtype=float)
+
+    def _signal(self, t: float) -> np.ndarray:
+        return self.scale * (self.weight * np.sin(2 * math.pi * self.freq * t + self.phase)).sum(axis=1)
+
+    def at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(hand centre, world; hand rotation) at time t."""
+        s = self._signal(t)
+        rot = playing_rotation(FINGER_PITCH_DEG + s[4], s[3], s[5])
+        centre = np.asarray(self.cfg.centre, dtype=float) + s[:3]
+        return centre, rot
+
+
+# --- the agents -------------------------------------------------------------------------
+
+def _joint_map(body: int, client: int) -> dict[str, int]:
+    n = p.getNumJoints(body, physicsClientId=client)
+    return {p.getJointInfo(body, j, physicsClientId=client)[1].decode(): j for j in range(n)}
+
+
+def _link_map(body: int, client: int) -> dict[str, int]:
+    n = p.getNumJoints(body, physicsClientId=client)
+    out = {p.getBodyInfo(body, physicsClientId=client)[0].decode(): -1}
+    out.update({p.getJointInfo(body, j, physicsClientId=client)[12].decode(): j for j in range(n)})
+    return out
+
+
+class HumanArmBody:
+    """The human arm loaded in one client."""
+
+    def __init__(self, client: int, shoulder_position):
+        self.client = client
+        self.id = p.loadURDF(str(HUMAN_ARM_URDF), basePosition=[float(v) for v in shoulder_position],
+                             useFixedBase=True, physicsClientId=client)
+        jmap = _joint_map(self.id, client)
+        self.joints = [jmap[j] for j in HUMAN_JOINTS]
+        self.hand = _link_map(self.id, client)[HAND_LINK]
+        infos = [p.getJointInfo(self.id, j, physicsClientId=client) for j in self.joints]
+        self.lower = [i[8] for i in infos]
+        self.upper = [i[9] for i in infos]
+
+    def set_positions(self, q) -> None:
+        for j, a in zip(self.joints, q):
+            p.resetJointState(self.id, j, float(a), physicsClientId=self.client)
+
+    def positions(self) -> list[float]:
+        return [s[0] for s in p.getJointStates(self.id, self.joints, physicsClientId=self.client)]
+
+    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        s = p.getLinkState(self.id, self.hand, computeForwardKinematics=True, physicsClientId=self.client)
+        return np.array(s[4]), np.array(p.getMatrixFromQuaternion(s[5])).reshape(3, 3)
+
+
+class PianoHuman:
+    """A person playing a melody on the babbling scene's keyboard: physics and control."""
+
+    name = "piano_human"
+
+    def __init__(self, scene: SceneConfig, cfg: PianoHumanConfig, rng: np.random.Generator):
+        self.cfg = cfg
+        self.physics = p.connect(p.DIRECT)
+        pc = self.physics
+        # the babbling Scene's physics settings
+        p.setPhysicsEngineParameter(fixedTimeStep=1.0 / scene.physics_rate, deterministicOverlappingPairs=1,
+                                    physicsClientId=pc)
+        p.setGravity(0, 0, -9.81, physicsClientId=pc)
+        self.piano = Piano(pc, scene.keyboard_position)
+        self.arm = HumanArmBody(pc, cfg.shoulder_position)
+        self.path, self.asked = piano_plan(cfg, scene.keyboard_position, rng)
+        geo = hand_geometry()
+        self.tip = geo["fingertip"][0]  # fingertip centre, hand link frame
+        self.physics_rate = scene.physics_rate
+        self.step_count = 0
+        self.arm.set_positions(HUMAN_REST)
+        q0 = self.solve(self.path.at(0.0), iterations=3)
+        self.arm.set_positions(q0)
+        self.command(0.0)
+
+    @property
+    def time(self) -> float:
+        return self.step_count / self.physics_rate
+
+    def solve(self, target, iterations: int = 1) -> list[float]:
+        """Joint targets (rad) putting the fingertip at ``target[:3]`` in the playing pose,
+        the hand turned by ``target[3]`` deg about the vertical."""
+        rot = playing_rotation(yaw_deg=float(target[3]))
+        wrist = np.asarray(target[:3]) - rot @ self.tip
+        a = self.arm
+        for _ in range(iterations):
+            q = p.calculateInverseKinematics(
+                a.id, a.hand, wrist.tolist(), quat_from_matrix(rot), lowerLimits=a.lower, upperLimits=a.upper,
+                jointRanges=[u - l for l, u in zip(a.lower, a.upper)], restPoses=list(HUMAN_REST),
+                maxNumIterations=200, residualThreshold=1e-6, physicsClientId=self.physics)
+            if iterations > 1:
+                a.set_positions(q)
+        return list(q)
+
+    def command(self, t: float) -> None:
+        q = self.solve(self.path.at(t))
+        a = self.arm
+        p.setJointMotorControlArray(a.id, a.joints, p.POSITION_CONTROL, targetPositions=q,
+                                    forces=[HUMAN_FORCE[j] for j in HUMAN_JOINTS], physicsClientId=self.physics)
+
+    def step(self):
+        """One physics step; the MIDI events it caused."""
+        self.piano.apply_springs()
+        p.stepSimulation(physicsClientId=self.physics)
+        self.step_count += 1
+        return self.piano.detect(self.step_count)
+
+    def view_state(self) -> tuple[list[float], list[float]]:
+        """What an ObserverView needs: the arm's joints (rad) and the keys (m)."""
+        return self.arm.positions(), self.piano.positions().tolist()
+
+    def fingertip(self) -> np.ndarray:
+        pos, rot = self.arm.hand_pose()
+        return pos + rot @ self.tip
+
+    def sounding(self) -> list[int]:
+        return [n for n, on in zip(self.piano.notes, self.piano.sounding) if on]
+
+    def close(self) -> None:
+        try:
+            p.disconnect(physicsClientId=self.physics)
+        except p.error:
+            pass
+
+
+class FreeHand:
+    """A gloved hand moving in the air: kinematic, no physics; the keys stay at rest."""
+
+    name = "free_motion"
+
+    def __init__(self, scene: SceneConfig, cfg: FreeMotionConfig, rng: np.random.Generator):
+        self.cfg = cfg
+        self.path = FreePath(cfg, rng)
+        self.centre = hand_centre(GLOVE_URDF)
+        self.physics_rate = scene.physics_rate
+        self.step_count = 0
+        self.asked = []
+
+    @property
+    def time(self) -> float:
+        return self.step_count / self.physics_rate
+
+    def command(self, t: float) -> None:
+        pass
+
+    def step(self):
+        self.step_count += 1
+        return []
+
+    def view_state(self) -> tuple[list[float], list[float]]:
+        """The hand link's pose (position of its frame, quaternion) and the keys at rest."""
+        centre, rot = self.path.at(self.time)
+        origin = centre - rot @ self.centre  # the path is the hand centre's
+        return [*origin.tolist(), *quat_from_matrix(rot)], [0.0] * piano.NUM_KEYS
+
+    def sounding(self) -> list[int]:
+        return []
+
+    def close(self) -> None:
+        pass
+
+
+# --- the robot's eyes -------------------------------------------------------------------
+
+def robot_rest_joints() -> list[float]:
+    """The robot's arm and wrist joints (rad, View.mirrored order) during an observation."""
+    return [math.radians(ROBOT_REST_DEG[j]) for j in JOINTS] + [0.0] * len(WRIST_JOINTS)
+
+
+class ObserverView(View):
+    """The babbling's render client (the same eyes and renderer) with the robot's arm at
+    rest out of view and another agent drawn; ``ground_truth`` and ``look`` describe the
+    other agent's hand. ``agent`` is "piano_human" (with the shoulder position) or
+    "free_motion"."""
+
+    def __init__(self, config: SceneConfig, agent: str, shoulder_position=None):
+        super().__init__(config)
+        super().set_state(robot_rest_joints(), [0.0] * piano.NUM_KEYS)
+        self.agent = agent
+        self.robot_pixels_seen = {n: 0 for n in self.eyes}  # robot pixels in the last look()
+        if agent == "piano_human":
+            self.human = HumanArmBody(self.client, shoulder_position)
+            self.body, self.hand_link = self.human.id, self.human.hand
+            self.hand_point = hand_centre(HUMAN_ARM_URDF)
+        elif agent == "free_motion":
+            self.human = None
+            self.body = p.loadURDF(str(GLOVE_URDF), useFixedBase=True, physicsClientId=self.client)
+            self.hand_link = -1
+            self.hand_point = hand_centre(GLOVE_URDF)
+        else:
+            raise ValueError(f"unknown agent {agent!r}")
+
+    def set_state(self, agent_state, keys) -> None:
+        """The other agent's state (joints, or the glove's pose) and the keys (m)."""
+        if self.human is not None:
+            self.human.set_positions(agent_state)
+        else:
+            p.resetBasePositionAndOrientation(self.body, agent_state[:3], agent_state[3:],
+                                              physicsClientId=self.client)
+        self.piano.set_positions(keys)
+
+    def hand_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        if self.human is not None:
+            return self.human.hand_pose()
+        pos, quat = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        return np.array(pos), np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+
+    def hand_position(self) -> np.ndarray:
+        pos, rot = self.hand_pose()
+        return pos + rot @ self.hand_point
+
+    def robot_hand_position(self) -> np.ndarray:
+        return View.hand_position(self)
+
+    def look(self, name: str):
+        """The image, the other agent's hand pixels and their centroid (as View.look)."""
+        rgb, seg = cameras.render(self.eyes[name], self.client)
+        mask = cameras.link_mask(seg, self.body, self.hand_link)
+        hand_px = int(mask.sum())
+        if hand_px:
+            rows, cols = np.nonzero(mask)
+            visible = (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
+        else:
+            visible = (float("nan"), float("nan"))
+        self.robot_pixels_seen[name] = int(((seg >= 0) & ((seg & ((1 << 24) - 1)) == self.robot.id)).sum())
+        return rgb, hand_px, visible
+
+    def robot_pixels(self, name: str) -> int:
+        """Pixels of any robot link in this eye's image (the robot's arm must show in neither)."""
+        _, seg = cameras.render(self.eyes[name], self.client)
+        return int(((seg >= 0) & ((seg & ((1 << 24) - 1)) == self.robot.id)).sum())
+
+    def robot_hand_in_view(self) -> dict[str, bool]:
+        hand = self.robot_hand_position()
+        return {n: bool(e.sees(*e.project(hand))) for n, e in self.eyes.items()}

@@ -1,0 +1,267 @@
+"""The observe stage on short real demonstrations: what is recorded, the robot out of view,
+the notes played, determinism, bad params."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import xml.etree.ElementTree as ET
+
+import cv2
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from pipeline.capture import mcap_io, observe as ob
+from pipeline.capture.config import from_dict as babble_from_dict
+from pipeline.capture.reading import decoders, iter_messages
+from pipeline.cli import main
+from pipeline.errors import ParamError
+from pipeline.simulation import others, piano
+from pipeline.simulation.scene import SceneConfig
+
+SHORT = """
+babble: {{}}  # the scene: the babbling's defaults
+observe:
+  seed: {seed}
+  agents: [piano_human, free_motion]
+  piano_human:
+    melody: [64, 60, 67]
+    note_period: 3.2
+    move_time: 1.0
+    lead_in: 1.0
+    lead_out: 1.0
+  free_motion:
+    duration: 6.0
+"""
+MELODY = [64, 60, 67]
+PER_SAMPLE = ("/camera/left/image", "/camera/right/image", "/camera/left/calibration",
+              "/camera/right/calibration", "/piano/keys", "/ground_truth/hand")
+
+
+def write_params(path, seed=0, extra=""):
+    path.write_text(SHORT.format(seed=seed) + extra)
+    return path
+
+
+@pytest.fixture(scope="module")
+def observed(tmp_path_factory):
+    """The stage, run from the CLI on short demonstrations: {agent: path}."""
+    d = tmp_path_factory.mktemp("observe")
+    params = write_params(d / "params.yaml")
+    assert main(["observe", "--params", str(params), "--out-dir", str(d / "others")]) == 0
+    return {a: d / "others" / f"{a}.mcap" for a in ob.AGENTS} | {"params": params, "dir": d}
+
+
+def messages(path) -> dict:
+    out: dict[str, list] = {}
+    for topic, t, msg in iter_messages(path):
+        out.setdefault(topic, []).append((t, msg))
+    return out
+
+
+def summary(path):
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=decoders())
+        s = reader.get_summary()
+        meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+    return s, meta
+
+
+@pytest.mark.parametrize("agent", ob.AGENTS)
+def test_topics_and_schemas_are_the_babbling_files_and_no_robot_state(observed, agent):
+    s, meta = summary(observed[agent])
+    topics = {c.topic: s.schemas[c.schema_id].name for c in s.channels.values()}
+    assert set(topics) == set(ob.TOPICS)
+    babbling = {t: c.DESCRIPTOR.full_name for t, c in mcap_io.PROTO_TOPICS.items()}
+    babbling |= {t: name for t, (name, _) in mcap_io.JSON_SCHEMAS.items()}
+    assert all(topics[t] == babbling[t] for t in topics)
+    assert not {"/joint_states", "/joint_commands", "/touch"} & set(topics)
+    m = meta["observe"]
+    assert m["agent"] == agent and m["seed"] == "0" and "pybullet" in json.loads(m["versions"])
+    assert json.loads(m["params"])["piano_human"]["melody"] == MELODY
+    assert json.loads(m["scene"])["sample_rate"] == 4.0 and "babble" not in meta
+
+
+@pytest.mark.parametrize("agent", ob.AGENTS)
+def test_every_sample_has_both_images_truth_and_keys_at_4hz(observed, agent):
+    msgs = messages(observed[agent])
+    times = [t for t, _ in msgs["/ground_truth/hand"]]
+    assert np.allclose(np.diff(times), 1e9 / 4.0) and times[0] == 0
+    for topic in PER_SAMPLE:
+        assert [t for t, _ in msgs[topic]] == times, topic
+    for topic in ("/camera/left/image", "/camera/right/image"):
+        for _, msg in msgs[topic][::10]:
+            img = cv2.imdecode(np.frombuffer(msg.data, np.uint8), cv2.IMREAD_COLOR)
+            assert msg.format == "png" and img.shape == (240, 320, 3)
+
+
+@pytest.mark.parametrize("agent", ob.AGENTS)
+def test_the_other_hand_is_in_both_views_most_of_the_time(observed, agent):
+    gts = [m for _, m in messages(observed[agent])["/ground_truth/hand"]]
+    both = [g["left"]["in_view"] and g["right"]["in_view"] and g["left"]["hand_pixels"] > 500
+            and g["right"]["hand_pixels"] > 500 for g in gts]
+    assert np.mean(both) > 0.8
+    for g in gts:
+        for e in ("left", "right"):
+            if g[e]["in_view"]:
+                assert 0 <= g[e]["u"] < 320 and 0 <= g[e]["v"] < 240 and g[e]["depth_m"] > 0
+
+
+def test_the_robots_own_arm_is_out_of_both_views():
+    for agent in ob.AGENTS:
+        view = others.ObserverView(SceneConfig(), agent, others.PianoHumanConfig().shoulder_position)
+        try:
+            assert view.robot_hand_in_view() == {"left": False, "right": False}
+            hand = view.robot_hand_position()
+            for eye in view.eyes.values():  # well out: below the image
+                assert eye.project(hand)[1] > 240 + 50
+            # no pixel of any robot link in either image (segmentation)
+            assert view.robot_pixels("left") == 0 and view.robot_pixels("right") == 0
+        finally:
+            view.close()
+
+
+def test_piano_human_plays_the_notes_asked_on_midi(observed):
+    msgs = messages(observed["piano_human"])
+    ons = [m for _, m in msgs["/midi"] if m["event"] == "note_on"]
+    offs = [m for _, m in msgs["/midi"] if m["event"] == "note_off"]
+    assert [m["note"] for m in ons] == MELODY and len(offs) == len(ons)
+    assert all(1 <= m["velocity"] <= 127 for m in ons)
+    asked = json.loads(summary(observed["piano_human"])[1]["observe"]["demonstration"])["notes_asked"]
+    assert [a["note"] for a in asked] == MELODY
+    for a, on in zip(asked, ons):  # each note sounds during its own press
+        assert a["time"] < on["timestamp_ns"] / 1e9 < a["time"] + 1.5
+    # the keys say the same: a sounding note at some sample for each played note
+    sounding = {n for _, m in msgs["/piano/keys"] for n in m["sounding"]}
+    assert sounding == set(MELODY)
+
+
+def test_free_motion_sounds_nothing_and_moves_smoothly(observed):
+    msgs = messages(observed["free_motion"])
+    assert not msgs.get("/midi")
+    pos = np.array([m["position_m"] for _, m in msgs["/ground_truth/hand"]])
+    speed = np.linalg.norm(np.diff(pos, axis=0), axis=1) * 4.0
+    assert speed.max() < 0.5 and speed.mean() > 0.01  # m/s: moving, at a human pace
+
+
+def test_same_seed_same_bytes_other_seed_other_path(observed, tmp_path):
+    cfg, babble = ob.load(observed["params"])
+    for agent in ob.AGENTS:  # in this process, as the stage did in its own
+        stats = ob.capture_to(agent, cfg, babble, tmp_path / f"{agent}.mcap")
+        assert (tmp_path / f"{agent}.mcap").read_bytes() == observed[agent].read_bytes(), agent
+        assert stats.robot_pixels == 0  # no robot pixel in any image
+        if agent == "piano_human":
+            assert stats.notes_asked == MELODY and stats.notes_played == MELODY
+    cfg, babble = ob.load(write_params(tmp_path / "p1.yaml", seed=1))
+    ob.capture_to("free_motion", cfg, babble, tmp_path / "seed1.mcap")
+    assert (tmp_path / "seed1.mcap").read_bytes() != observed["free_motion"].read_bytes()
+
+
+def test_the_glove_is_the_human_arms_hand():
+    arm, glove = others.hand_geometry(others.HUMAN_ARM_URDF), others.hand_geometry(others.GLOVE_URDF)
+    assert len(arm["boxes"]) == len(glove["boxes"]) == 3
+    for (c1, s1), (c2, s2) in zip(arm["boxes"], glove["boxes"]):
+        assert np.array_equal(c1, c2) and np.array_equal(s1, s2)
+    # the glove is the robot hand's grey; nothing else of the person is grey
+    for urdf in (others.HUMAN_ARM_URDF, others.GLOVE_URDF):
+        for mat in ET.parse(urdf).getroot().findall("material"):
+            rgb = [float(v) for v in mat.find("color").get("rgba").split()[:3]]
+            grey = max(rgb) - min(rgb) < 0.05
+            assert grey == (mat.get("name") == others.GLOVE_MATERIAL), mat.get("name")
+
+
+def test_the_arm_has_adult_lengths_and_its_own_joints():
+    root = ET.parse(others.HUMAN_ARM_URDF).getroot()
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    assert tuple(n for n, j in joints.items() if j.get("type") == "revolute") == others.HUMAN_JOINTS
+    z = lambda name: float(joints[name].find("origin").get("xyz").split()[2])
+    assert z("elbow") == -0.30 and z("wrist_flexion") == -0.26  # upper arm, forearm (m)
+    tip = others.hand_geometry()["fingertip"][0]
+    assert 0.17 < -tip[2] < 0.21  # wrist to fingertip
+
+
+def test_the_plan_presses_each_asked_key_once():
+    cfg = others.PianoHumanConfig(melody=(60, 76, 67))
+    path, asked = others.piano_plan(cfg, (-0.30, 0.20, -0.02), np.random.default_rng(0))
+    assert [n for _, n, _ in asked] == [60, 76, 67] and [k for *_, k in asked] == [0, 9, 4]
+    top = -0.02 + others.hand_geometry()["fingertip"][1]
+    for t, note, key in asked:
+        down = path.at(t + cfg.press_time + cfg.hold / 2)
+        assert down[2] == pytest.approx(top - cfg.press_depth)
+        assert down[1] == pytest.approx(others.key_top(key, (-0.30, 0.20, -0.02))[1])
+        assert path.at(t)[2] > top + cfg.hover_height - 1e-9
+    assert path.duration == pytest.approx(cfg.duration())
+
+
+@pytest.mark.parametrize("extra, key", [
+    ("  bogus: 1\n", "observe.bogus"),
+    ("", None),
+])
+def test_unknown_key_and_defaults(tmp_path, extra, key):
+    path = tmp_path / "p.yaml"
+    path.write_text(SHORT.format(seed=0) + extra)
+    if key is None:
+        cfg, babble = ob.load(path)
+        assert cfg.piano_human.melody == tuple(MELODY) and babble == babble_from_dict({})
+    else:
+        with pytest.raises(ParamError) as err:
+            ob.load(path)
+        assert err.value.key == key
+
+
+@pytest.mark.parametrize("section, key", [
+    ({"piano_human": {"melody": [64, 61]}}, "observe.piano_human.melody[1]"),
+    ({"piano_human": {"melody": []}}, "observe.piano_human.melody"),
+    ({"piano_human": {"note_period": 2.0}}, "observe.piano_human.note_period"),
+    ({"piano_human": {"press_depth": 0.004}}, "observe.piano_human.press_depth"),
+    ({"piano_human": {"hold": "long"}}, "observe.piano_human.hold"),
+    ({"piano_human": {"shoulder_position": [-1.5, 0.2, 0.4]}}, "observe.piano_human.shoulder_position"),
+    ({"piano_human": {"rest_position": [0.1, 0.2]}}, "observe.piano_human.rest_position"),
+    ({"free_motion": {"max_frequency": 3.0}}, "observe.free_motion.max_frequency"),
+    ({"free_motion": {"duration": 0}}, "observe.free_motion.duration"),
+    ({"free_motion": {"speed": 1}}, "observe.free_motion.speed"),
+    ({"agents": ["robot"]}, "observe.agents[0]"),
+    ({"seed": -1}, "observe.seed"),
+])
+def test_bad_params_name_the_key(section, key):
+    with pytest.raises(ParamError) as err:
+        cfg = ob.from_params({"observe": section})
+        ob.check_reach(cfg, babble_from_dict({}))
+    assert err.value.key == key
+
+
+def test_stage_reports_bad_params_without_a_traceback(tmp_path, capsys):
+    params = write_params(tmp_path / "p.yaml", extra="  free_motion_typo: {}\n")
+    assert main(["observe", "--params", str(params), "--out-dir", str(tmp_path / "o")]) == 2
+    assert "observe.free_motion_typo" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_babbling_recording_registers_every_topic(tmp_path):
+    """The refactored Recording still registers the babbling file's topics, in order."""
+    import io
+
+    buf = io.BytesIO()
+    rec = mcap_io.Recording(buf)
+    rec.finish()
+    sub = io.BytesIO()
+    mcap_io.Recording(sub, topics=ob.TOPICS).finish()
+    with pytest.raises(ValueError):
+        mcap_io.Recording(io.BytesIO(), topics=["/nope"])
+    for data, expected in ((buf, list(mcap_io.PROTO_TOPICS) + list(mcap_io.JSON_SCHEMAS)),
+                           (sub, [t for t in list(mcap_io.PROTO_TOPICS) + list(mcap_io.JSON_SCHEMAS)
+                                  if t in ob.TOPICS])):
+        data.seek(0)
+        s = make_reader(data).get_summary()
+        assert [c.topic for _, c in sorted(s.channels.items())] == expected
+
+
+def test_samples_cover_the_demonstration():
+    cfg = ob.from_params({"observe": {}})
+    babble = babble_from_dict({})
+    assert ob.samples_of("piano_human", cfg, babble) == int(cfg.piano_human.duration() * 4) + 1
+    assert ob.samples_of("free_motion", cfg, babble) == 361
+    assert 60 <= cfg.piano_human.duration() <= 120 and 6 <= len(cfg.piano_human.melody) <= 14
+    assert len(set(cfg.piano_human.melody)) >= 3 and set(cfg.piano_human.melody) <= set(piano.notes())
+    assert dataclasses.asdict(cfg)["agents"] == ob.AGENTS
