@@ -48,6 +48,9 @@ AGENTS = ("piano_human", "free_motion")
 TOPICS = ("/camera/left/image", "/camera/right/image", "/camera/left/calibration", "/camera/right/calibration",
           "/tf", "/midi", "/piano/keys", "/ground_truth/hand")
 ARM_REACH = 0.30 + 0.26  # m, shoulder to wrist fully stretched (human_arm.urdf)
+# the `babble:` keys an observation uses (its scene): nothing else of the babbling reaches it
+SCENE_KEYS = ("sample_rate", "control_rate", "physics_rate", "eye_tilt", "eye_version", "near_plane",
+              "far_plane", "keyboard_position", "image_format", "jpeg_quality")
 
 
 @dataclass(frozen=True)
@@ -171,7 +174,7 @@ def _metadata(agent, cfg: ObserveConfig, babble: BabbleConfig, eyes, actor) -> d
         "agent": agent,
         "params": json.dumps(cfg.to_dict(), sort_keys=True),
         "seed": cfg.seed,
-        "scene": json.dumps(babble.to_dict(), sort_keys=True),  # the babbling's eyes, renderer, rates
+        "scene": json.dumps({k: babble.to_dict()[k] for k in SCENE_KEYS}, sort_keys=True),  # eyes, renderer, rates
         "versions": json.dumps(versions(), sort_keys=True),
         "agent_model": json.dumps(model, sort_keys=True),
         "hand_centre_m": json.dumps([round(float(v), 6) for v in others.hand_centre(

@@ -80,6 +80,7 @@ def test_topics_and_schemas_are_the_babbling_files_and_no_robot_state(observed, 
     m = meta["observe"]
     assert m["agent"] == agent and m["seed"] == "0" and "pybullet" in json.loads(m["versions"])
     assert json.loads(m["params"])["piano_human"]["melody"] == MELODY
+    assert json.loads(m["scene"]) == {k: babble_from_dict({}).to_dict()[k] for k in ob.SCENE_KEYS}
     assert json.loads(m["scene"])["sample_rate"] == 4.0 and "babble" not in meta
 
 
