@@ -96,6 +96,21 @@ predict:
   input_case: vision_only     # seen at the start: v_t, v_prev
   shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills
 
+# --- imitate: the model and a Cartesian baseline in a closed loop (pipeline/control/, docs/imitation.md)
+imitate:
+  seed: 0                 # picks the babbling segments
+  segments: 6             # held-out babbling trajectories (contiguous runs of the test split)
+  segment_steps: 50       # control steps per segment, at babble.sample_rate
+  command: u_prev         # the model's command sent: u_prev | u_t | ramp (docs/imitation.md: measured)
+  compare_commands: true  # also run the model with the other two commands on the babbling targets
+  piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
+  ik_iterations: 60       # damped least squares
+  ik_damping: 0.02        # m
+  ik_tolerance: 0.06      # m: a larger IK residual = unreachable target (cartesian: step skipped); tracked-px triangulation error p95 5.9 cm
+  reach_margin: 0.10      # m beyond the farthest hand point of the joint box = out of reach (both controllers)
+  max_skipped: 20         # consecutive skipped target steps (5 s) after which a run stops
+  image_margin: 0.0       # px: a target this close to the border counts as out of the image
+
 # --- report: rerun recordings, figures and the report page (pipeline/report/config.py) ---
 report:
   reconstruction_cases: [complete, vision_only]  # reconstruction.rrd and figure: input cases drawn

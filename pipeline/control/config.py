@@ -1,0 +1,46 @@
+"""The `imitate:` section of params.yaml, validated into a frozen dataclass."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.params import from_dict, require
+
+SECTION = "imitate"
+COMMANDS = ("u_prev", "u_t", "ramp")
+PIANO_STARTS = ("nearest", "babbling_start")
+
+
+@dataclass(frozen=True)
+class ImitateConfig:
+    seed: int = 0  # picks the babbling segments
+    segments: int = 6  # held-out babbling trajectories (contiguous runs of the test split)
+    segment_steps: int = 50  # control steps per segment (steps + 1 samples)
+    # which of the model's reconstructed commands is sent (docs/imitation.md):
+    # u_prev: the command that moved the arm from t-1 to t in the training pairs;
+    # u_t: the command at arrival; ramp: from u_prev towards u_t over the sample, at control_rate
+    command: str = "u_prev"
+    compare_commands: bool = True  # also run the model with the other commands on the babbling targets
+    piano_start: str = "nearest"  # q of the training frame whose v is nearest the target's first v, or babbling_start
+    ik_iterations: int = 60  # damped least squares iterations per target
+    ik_damping: float = 0.02  # m, DLS damping
+    ik_tolerance: float = 0.06  # m: a larger IK residual is an unreachable target (cartesian: skipped)
+    reach_margin: float = 0.10  # m beyond the farthest hand point of the joint box: out of reach
+    max_skipped: int = 20  # consecutive skipped target steps after which a run stops
+    image_margin: float = 0.0  # px: a target closer than this to the border counts as out of the image
+
+
+def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
+    cfg = from_dict(ImitateConfig, raw.get(SECTION), SECTION, source)
+    require(cfg.seed >= 0, f"{SECTION}.seed", "expected an integer >= 0", source)
+    require(cfg.segments >= 1, f"{SECTION}.segments", "expected an integer >= 1", source)
+    require(cfg.segment_steps >= 2, f"{SECTION}.segment_steps", "expected an integer >= 2", source)
+    require(cfg.command in COMMANDS, f"{SECTION}.command", f"expected one of {list(COMMANDS)}", source)
+    require(cfg.piano_start in PIANO_STARTS, f"{SECTION}.piano_start", f"expected one of {list(PIANO_STARTS)}", source)
+    require(cfg.ik_iterations >= 1, f"{SECTION}.ik_iterations", "expected an integer >= 1", source)
+    require(cfg.ik_damping > 0, f"{SECTION}.ik_damping", "expected a number > 0", source)
+    require(cfg.ik_tolerance > 0, f"{SECTION}.ik_tolerance", "expected a number > 0 (m)", source)
+    require(cfg.reach_margin >= 0, f"{SECTION}.reach_margin", "expected a number >= 0 (m)", source)
+    require(cfg.max_skipped >= 1, f"{SECTION}.max_skipped", "expected an integer >= 1", source)
+    require(cfg.image_margin >= 0, f"{SECTION}.image_margin", "expected a number >= 0 (px)", source)
+    return cfg

@@ -1,0 +1,208 @@
+"""`imitate`: the learned model and the Cartesian baseline imitate visual trajectories in a
+closed loop in the simulator (paper, 3.3 and 4.4), with the hand tracker in the loop.
+
+Targets: held-out babbling segments (test split) and the piano_human demonstration (an
+observed table). Writes reports/metrics/imitation.json, and in --out-dir
+trajectories.parquet (one row per target, controller and step) and notes.parquet (the MIDI
+note-ons the robot played). Everything is computed before anything is written.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import torch
+from tqdm import tqdm
+
+from pipeline import layout, params as P
+from pipeline.capture import config as babble_config
+from pipeline.control import scoring, targets as T
+from pipeline.control.cartesian import CartesianController, Kinematics
+from pipeline.control.config import COMMANDS, from_params
+from pipeline.control.loop import ModelController, check_case, run_target
+from pipeline.control.plant import Plant
+from pipeline.capture.record import scene_config
+from pipeline.dataset import frames as F
+from pipeline.dataset.normalisation import Normalisation
+from pipeline.dataset.tables import read_complete, write_table
+from pipeline.errors import ParamError
+from pipeline.io import write_json
+from pipeline.models import load_checkpoint
+from pipeline.models.inference import frozen
+from pipeline.perception import config as track_config
+
+log = logging.getLogger(__name__)
+
+PAPER = {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13},
+         "units": "MSE% on the four v dims"}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--params", default="params.yaml", help="params file (imitate:, babble:, track:, cases:)")
+    parser.add_argument("--model", default="models/mvae.pt", help="checkpoint of the controller model")
+    parser.add_argument("--normalisation", default="data/processed/normalisation.json")
+    parser.add_argument("--frames", default="data/processed/frames.parquet", help="babbling frames (targets, start poses)")
+    parser.add_argument("--test", default="data/processed/test.parquet", help="test split: its rows are sample numbers")
+    parser.add_argument("--others", default="data/processed/others/piano_human.parquet",
+                        help="observed table of the piano demonstration")
+    parser.add_argument("--metrics", default="reports/metrics/imitation.json")
+    parser.add_argument("--out-dir", default="reports/imitation", help="trajectories.parquet and notes.parquet")
+
+
+def _rows(run) -> list[dict]:
+    out = []
+    for r in run.rows:
+        d = {"target": run.target, "controller": run.controller, "step": r["step"], "time": r["time"]}
+        d.update({f"target.{c}": x for c, x in zip(T.V, r["target"])})
+        d.update({c: x for c, x in zip(T.V, r["v"])})
+        d.update({c: x for c, x in zip(T.V_TRUE, r["v_true"])})
+        d.update({f"q.{j}": x for j, x in zip(layout.JOINTS, r["q"])})
+        d.update({f"u.{j}": x for j, x in zip(layout.JOINTS, r["u"])})
+        d["status"] = r["status"]
+        out.append(d)
+    return out
+
+
+def score(runs, half_range) -> dict:
+    """Scores pooled over the runs' scored steps (status ok), and what was not scored."""
+    rows = [r for run in runs for r in run.rows]
+    ok = [r for r in rows if r["status"] == "ok"]
+    tgt = np.array([r["target"] for r in ok]).reshape(-1, 4)
+    got = np.array([r["v"] for r in ok]).reshape(-1, 4)
+    true = np.array([r["v_true"] for r in ok]).reshape(-1, 4)
+    out = scoring.vision(tgt, got, half_range)
+    out["vs_ground_truth"] = scoring.vision(tgt, true, half_range)  # the true hand against the target
+    out["tracker_error"] = scoring.vision(true, got, half_range)  # tracked against true, in the loop
+    out["skipped"] = [{"target": run.target, "step": r["step"], "reason": r["status"].split(":", 1)[1]}
+                      for run in runs for r in run.rows if r["status"].startswith("skipped:")]
+    out["lost"] = [{"target": run.target, "step": r["step"]} for run in runs for r in run.rows if r["status"] == "lost"]
+    out["stopped"] = {run.target: run.stopped for run in runs if run.stopped}
+    out["steps_run"] = len(rows)
+    out["clipped_controls"] = int(sum(run.clipped for run in runs))
+    return out
+
+
+def run(args) -> int:
+    t_start = time.perf_counter()
+    prm = P.load(args.params)
+    raw = prm.raw
+    cfg = from_params(raw, prm.source)
+    try:
+        babble = babble_config.from_dict(raw.get("babble"))
+    except ParamError as exc:
+        raise ParamError(exc.key, exc.problem, prm.source) from None
+    track = track_config.from_params(raw, prm.source)
+    if "imitation" not in prm.cases:
+        raise ParamError("cases.imitation", "missing: the control loop's input mask", prm.source)
+    case = prm.cases["imitation"]
+    check_case(case.present, prm.source)
+    log.info("imitate params %s; seed %d", dataclasses.asdict(cfg), cfg.seed)
+    torch.set_num_threads(1)
+    torch.manual_seed(cfg.seed)
+
+    norm = Normalisation.load(args.normalisation)
+    model, payload = load_checkpoint(args.model)
+    net = frozen(model)
+    frames, _ = F.read(args.frames)
+    _, test_samples, _ = read_complete(args.test)
+    test_samples = np.asarray(test_samples, np.int64)
+    sample = frames["sample"].to_numpy(np.int64)
+    train_mask = ~np.isin(sample, test_samples) & ~np.isin(sample, test_samples - 1)
+
+    babbling = T.babbling(frames, test_samples, cfg.segment_steps, cfg.segments, cfg.seed, args.test)
+    piano, piano_missing = None, None
+    if args.others and Path(args.others).exists():
+        piano = T.observed(args.others, "piano_human", frames, train_mask, babble.sample_rate, cfg.piano_start)
+    else:
+        piano_missing = f"{args.others} does not exist: the piano_human target was not run"
+        log.warning(piano_missing)
+
+    half_range = norm.half_range[layout.BLOCKS["v_t"].slice]
+    plant = Plant(babble, track)
+    kin = Kinematics(scene_config(babble), plant.limits)
+    log.info("arm reach from the shoulder %.3f m (+ margin %.3f m)", kin.reach, cfg.reach_margin)
+    ctrl = lambda command: ModelController(net, norm, case.mask, command, plant.controls)  # noqa: E731
+    cart = CartesianController(kin, plant.eyes, cfg, 1.0 / babble.sample_rate, plant.dt_control)
+    others = [c for c in COMMANDS if c != cfg.command] if cfg.compare_commands else []
+    n_steps = sum(len(t.v) - 1 for t in babbling) * (2 + len(others)) + (2 * (len(piano.v) - 1) if piano else 0)
+
+    results: dict[str, dict[str, list]] = {"babbling": {"model": [], "cartesian": []}, "piano_human": {"model": [], "cartesian": []}}
+    command_runs: dict[str, list] = {c: [] for c in others}
+    try:
+        with tqdm(total=n_steps, unit="step", desc="imitate") as bar:
+            for tgt in babbling:
+                results["babbling"]["model"].append(run_target(plant, ctrl(cfg.command), tgt, cfg, bar.update, cart.reach))
+                results["babbling"]["cartesian"].append(run_target(plant, cart, tgt, cfg, bar.update, cart.reach))
+                for c in others:
+                    command_runs[c].append(run_target(plant, ctrl(c), tgt, cfg, bar.update, cart.reach))
+            if piano is not None:
+                results["piano_human"]["model"].append(run_target(plant, ctrl(cfg.command), piano, cfg, bar.update, cart.reach))
+                results["piano_human"]["cartesian"].append(run_target(plant, cart, piano, cfg, bar.update, cart.reach))
+    finally:
+        kin.close()
+        plant.close()
+
+    metrics = {"params": dataclasses.asdict(cfg), "seed": cfg.seed, "model": str(args.model),
+               "model_name": payload.get("model"), "command": cfg.command,
+               "input": {"case": "imitation", "present": list(case.present),
+                         "sources": {b: s for b, s in [("q_prev", "own q (encoders)"), ("v_prev", "own v (tracked)"),
+                                                        ("v_t", "the target")] if b in case.present}},
+               "rates": {"sample_hz": babble.sample_rate, "control_hz": babble.control_rate},
+               "reach_m": kin.reach, "targets": {}}
+    for name, by in results.items():
+        if name == "piano_human" and piano is None:
+            metrics["targets"][name] = {"status": "not run", "reason": piano_missing}
+            continue
+        block = {}
+        for controller, runs in by.items():
+            s = score(runs, half_range)
+            if name == "babbling":
+                s["segments"] = {r.target: {k: v for k, v in score([r], half_range).items()
+                                            if k not in ("skipped", "lost", "vs_ground_truth", "tracker_error")}
+                                 for r in runs}
+                s["segment_samples"] = {t.name: [int(t.sample[0]), int(t.sample[-1])] for t in babbling}
+            else:
+                played = [n for r in runs for _, n, _ in r.notes]
+                s["notes"] = scoring.notes(piano.notes, played)
+                s["start"] = piano.start
+            block[controller] = s
+        metrics["targets"][name] = block
+    if others:
+        choice = {cfg.command: {k: metrics["targets"]["babbling"]["model"][k] for k in ("mse_percent", "px_mean", "px_rmse", "steps")}}
+        for c, runs in command_runs.items():
+            s = score(runs, half_range)
+            choice[c] = {k: s[k] for k in ("mse_percent", "px_mean", "px_rmse", "steps")}
+        scored = {c: v["mse_percent"] for c, v in choice.items() if v["mse_percent"] is not None}
+        best = min(scored, key=scored.get) if scored else None
+        metrics["command_choice"] = {"on": "babbling targets", "default": cfg.command, "best": best, **choice}
+        if best is not None and best != cfg.command:
+            log.warning("imitate.command is %s but %s scored better on the babbling targets", cfg.command, best)
+    metrics["paper"] = PAPER
+    metrics["runtime_s"] = round(time.perf_counter() - t_start, 1)
+
+    all_runs = [r for by in results.values() for runs in by.values() for r in runs]
+    traj = pd.DataFrame([row for r in all_runs for row in _rows(r)])
+    notes = pd.DataFrame([{"target": r.target, "controller": r.controller, "time": t, "note": int(n), "velocity": int(v)}
+                          for r in all_runs for t, n, v in r.notes],
+                         columns=["target", "controller", "time", "note", "velocity"]).astype(
+                             {"time": "float64", "note": "int64", "velocity": "int64"})
+    meta = {"kind": "imitation", "params": dataclasses.asdict(cfg), "seed": cfg.seed, "model": str(args.model),
+            "command": cfg.command, "joints": list(layout.JOINTS),
+            "columns": {"step": "control step k (1..N): the state after the sample driven towards target v_k",
+                        "u": "deg/s, the command at the sample's first control update",
+                        "status": "ok | lost (the robot's hand not tracked) | skipped:<reason> (the arm held still)"}}
+    out = Path(args.out_dir)
+    write_table(out / "trajectories.parquet", traj, meta)
+    write_table(out / "notes.parquet", notes, {**meta, "kind": "imitation_notes"})
+    write_json(args.metrics, metrics)
+    b = metrics["targets"]["babbling"]
+    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian MSE%% %.3f (%.1f px); paper 0.48 / 1.07",
+             b["model"]["mse_percent"] or np.nan, b["model"]["px_mean"] or np.nan,
+             b["cartesian"]["mse_percent"] or np.nan, b["cartesian"]["px_mean"] or np.nan)
+    log.info("wrote %s, %s in %.1f s", args.metrics, out, metrics["runtime_s"])
+    return 0

@@ -1,0 +1,144 @@
+"""The learned model in the online control loop (paper, 3.3), and the loop both controllers run.
+
+At each sample the model gets the imitation case: the target as v_t, the robot's own tracked
+v_{t-1} and encoder q_{t-1}, everything else missing (-2), normalised with the dataset's
+normalisation. Its reconstructed motor commands are denormalised to deg/s and sent.
+
+Which command: in a training pair y_k = (..., u_t = u_k, u_prev = u_{k-1}) the command u_k is
+sent at t_k and drives the arm from t_k to t_{k+1} (pipeline/capture/record.py), so the
+command that took the arm from q_{t-1}, v_{t-1} to v_t is u_prev; u_t is the one sent on
+arrival. ``imitate.command`` picks u_prev, u_t or ramp (babbling's commands change inside a
+sample: from u_prev at t-1 towards u_t at t, at control_rate). docs/imitation.md has the
+measurement that chose the default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+from pipeline import layout
+from pipeline.control.plant import Observation, Plant, in_image
+from pipeline.errors import ParamError
+
+# where each present block of the imitation input comes from
+SOURCES = {"q_prev": "own q (encoders)", "v_prev": "own v (tracked)", "v_t": "the target"}
+
+
+def check_case(present, source: str = "params.yaml") -> None:
+    extra = [b for b in present if b not in SOURCES]
+    if extra:
+        raise ParamError("cases.imitation.present", f"the control loop can fill only {sorted(SOURCES)}, "
+                         f"not '{extra[0]}'", source)
+    if "v_t" not in present:
+        raise ParamError("cases.imitation.present", "must hold v_t: the target enters there", source)
+
+
+class ModelController:
+    name = "model"
+
+    def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int):
+        self.net = net  # frozen: N x 28 tensor -> (mean, log_var)
+        self.norm = norm
+        self.mask = np.asarray(mask, bool)
+        self.command = command
+        self.controls = controls
+        self.last_input: np.ndarray | None = None
+
+    def input_row(self, q_prev, v_prev, v_target) -> np.ndarray:
+        phys = np.full(layout.DIM, np.nan)
+        phys[layout.BLOCKS["q_prev"].slice] = q_prev
+        phys[layout.BLOCKS["v_prev"].slice] = v_prev
+        phys[layout.BLOCKS["v_t"].slice] = v_target
+        with np.errstate(invalid="ignore"):
+            row = layout.apply_mask(self.norm.normalise(phys), self.mask)
+        if not np.all(np.isfinite(row)):
+            bad = layout.CHANNELS[int(np.argmax(~np.isfinite(row)))]
+            raise ValueError(f"model input channel {bad} is not finite")
+        return row
+
+    def commands(self, q_prev, v_prev, v_target) -> dict[str, np.ndarray]:
+        row = self.input_row(q_prev, v_prev, v_target)
+        self.last_input = row
+        with torch.no_grad():
+            mean, _ = self.net(torch.from_numpy(row[None]))
+        out = self.norm.denormalise(mean.numpy()[0])
+        return {"u_prev": out[layout.BLOCKS["u_prev"].slice], "u_t": out[layout.BLOCKS["u_t"].slice]}
+
+    def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):
+        u = self.commands(obs.q, v_prev, v_target)
+        a, b, n = u["u_prev"], u["u_t"], self.controls
+        if self.command == "u_prev":
+            return (lambda c, q: a), None, u
+        if self.command == "u_t":
+            return (lambda c, q: b), None, u
+        return (lambda c, q: a + (b - a) * c / n), None, u
+
+
+@dataclass
+class Run:
+    target: str
+    controller: str
+    rows: list = field(default_factory=list)  # one dict per step
+    notes: list = field(default_factory=list)  # (time, note, velocity) note-ons
+    stopped: str | None = None  # why the run stopped early, if it did
+    clipped: int = 0  # control updates saturated
+
+
+def hold(c, q):
+    return np.zeros(len(layout.JOINTS))
+
+
+def check_target(v_target: np.ndarray, cfg, reach=None) -> str | None:
+    """Why a target step cannot be used (lost, out_of_image, out_of_reach), or None.
+    ``reach(v) -> reason or None`` is the stereo check (cartesian.CartesianController.check)."""
+    if not np.all(np.isfinite(v_target)):
+        return "lost"
+    if not in_image(v_target, cfg.image_margin):
+        return "out_of_image"
+    return reach(v_target) if reach is not None else None
+
+
+def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None) -> Run:
+    """Place the robot at the target's start, then track its v step by step.
+
+    Step k (1..N): the controller gets the robot's state at k-1 and the target v_k, the arm
+    moves for one sample, the eyes look: the executed v_k. A target step that is lost (NaN),
+    leaves the image or (for the Cartesian controller) is out of reach is skipped: the arm
+    holds still for that sample and the step is reported, never scored (the same checks for
+    both controllers; the Cartesian one also skips a step whose IK residual is large); after
+    ``cfg.max_skipped`` skipped steps in a row the run stops, with the reason.
+    """
+    out = Run(target.name, controller.name)
+    obs = plant.place(target.start_q)
+    seen = obs.v.copy()  # the last tracked v per coordinate: the model's v_{t-1} while its hand is lost
+    if not np.all(np.isfinite(seen)):
+        out.stopped = "own hand not seen in the first images"
+        return out
+    in_a_row = 0
+    for k in range(1, len(target.v)):
+        vt = target.v[k]
+        reason = check_target(vt, cfg, reach)
+        if reason is None:
+            profile, reason, _ = controller.plan(obs, vt, seen)
+        if reason is not None:
+            profile = hold
+            in_a_row += 1
+        else:
+            in_a_row = 0
+        u, midi = plant.act(profile)
+        obs = plant.observe()
+        seen = np.where(np.isfinite(obs.v), obs.v, seen)
+        status = f"skipped:{reason}" if reason else ("lost" if obs.any_lost else "ok")
+        out.rows.append({"step": k, "time": obs.time, "target": vt.copy(), "v": obs.v.copy(),
+                         "v_true": obs.v_true.copy(), "q": obs.q.copy(), "u": u.copy(), "status": status})
+        out.notes.extend((t, ev.note, ev.velocity) for t, ev in midi if ev.kind == "note_on")
+        if progress is not None:
+            progress(1)
+        if in_a_row >= cfg.max_skipped:
+            out.stopped = f"{in_a_row} target steps skipped in a row (last: {reason}) at step {k}"
+            break
+    out.clipped = plant.clipped
+    return out

@@ -1,0 +1,108 @@
+"""`python -m pipeline imitate` end to end on inputs made here: a short babbling in the
+plant, its frames table and test split, the small model's checkpoint and an observed table."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from pipeline import layout
+from pipeline.cli import main
+from pipeline.control import targets as T
+from pipeline.dataset import frames as F, tables
+from pipeline.models import save_checkpoint
+from tests.control.conftest import BABBLE_SAMPLES, ROOT
+from tests.control.test_scoring_targets import observed_table
+
+TEST_PAIRS = np.arange(BABBLE_SAMPLES - 30, BABBLE_SAMPLES)  # the last 30 pairs: one contiguous run
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory, babbled, small_model):
+    model, _, norm, y = small_model
+    d = tmp_path_factory.mktemp("imitate")
+    n = BABBLE_SAMPLES
+    v = babbled["v"]
+    frames = F.to_frame({"sample": np.arange(n), "time": np.arange(n) / 4.0, "cycle": np.zeros(n),
+                         "phase": np.zeros(n), "q": babbled["q"], "v": v, "v_true": v, "v_features": v,
+                         "lost": ~np.isfinite(v[:, ::2]), "edge": np.zeros((n, 2), bool),
+                         "in_view": np.ones((n, 2), bool), "hand_pixels": np.full((n, 2), 100),
+                         "p": np.zeros(n), "touch_mean": np.zeros(n), "s": np.full(n, -1), "u": babbled["u"]})
+    tables.write_table(d / "frames.parquet", frames, {"fps": 4.0})
+    rows = np.zeros((len(TEST_PAIRS), layout.DIM))
+    for sig in ("q", "v", "u"):
+        rows[:, layout.BLOCKS[f"{sig}_t"].slice] = babbled[sig][TEST_PAIRS]
+        rows[:, layout.BLOCKS[f"{sig}_prev"].slice] = babbled[sig][TEST_PAIRS - 1]
+    rows[:, layout.columns_of(["p", "s"])] = -1.0
+    tables.write_complete(d / "test.parquet", np.clip(norm.normalise(rows), -1, 1), row_numbers=TEST_PAIRS, sequential=True)
+    norm.save(d / "normalisation.json")
+    save_checkpoint(d / "mvae.pt", model, {"seed": 0})
+    demo = v[40:48].copy()
+    demo[3] = np.nan  # lost for a sample
+    observed_table(d / "piano_human.parquet", demo, [{"time": 1.0, "note": 64, "velocity": 80}])
+    prm = yaml.safe_load((ROOT / "params.yaml").read_text())
+    prm["imitate"].update({"segments": 2, "segment_steps": 5, "compare_commands": True})
+    (d / "params.yaml").write_text(yaml.safe_dump(prm, sort_keys=False))
+    return d
+
+
+def _args(d, **over):
+    a = {"--params": d / "params.yaml", "--model": d / "mvae.pt", "--normalisation": d / "normalisation.json",
+         "--frames": d / "frames.parquet", "--test": d / "test.parquet", "--others": d / "piano_human.parquet",
+         "--metrics": d / "out" / "imitation.json", "--out-dir": d / "out", **over}
+    return ["imitate"] + [str(x) for kv in a.items() for x in kv]
+
+
+def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
+    d = inputs
+    assert main(_args(d)) == 0
+    m = json.loads((d / "out" / "imitation.json").read_text())
+    assert m["seed"] == 0 and m["params"]["segment_steps"] == 5 and m["paper"]["babbling"]["model"] == 0.48
+    for target in ("babbling", "piano_human"):
+        for controller in ("model", "cartesian"):
+            s = m["targets"][target][controller]
+            assert {"mse_percent", "px_mean", "px_rmse", "steps", "skipped"} <= set(s)
+    assert set(m["targets"]["babbling"]["model"]["segments"]) == {"babbling_0", "babbling_1"}
+    piano = m["targets"]["piano_human"]["model"]
+    assert piano["notes"]["demonstrated"] == [64] and piano["notes"]["recall"] is not None
+    assert {"step": 3, "reason": "lost", "target": "piano_human"} in piano["skipped"]
+    assert set(m["command_choice"]) >= {"u_prev", "u_t", "ramp", "best", "default"}
+
+    traj = pd.read_parquet(d / "out" / "trajectories.parquet")
+    cols = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
+            *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
+    assert list(traj.columns) == cols
+    assert set(traj["controller"]) == {"model", "cartesian"}
+    assert set(traj["target"]) == {"babbling_0", "babbling_1", "piano_human"}
+    assert len(traj[(traj.target == "babbling_0") & (traj.controller == "model")]) == 5
+    assert (traj["status"].isin(["ok", "lost"]) | traj["status"].str.startswith("skipped:")).all()
+    assert (traj[[f"u.{j}" for j in layout.JOINTS]].abs().to_numpy() <= 60.0 + 1e-9).all()
+    assert json.loads(pq.read_schema(d / "out" / "trajectories.parquet").metadata[b"pipeline"])["kind"] == "imitation"
+    notes = pd.read_parquet(d / "out" / "notes.parquet")
+    assert list(notes.columns) == ["target", "controller", "time", "note", "velocity"]
+
+
+def test_a_missing_demonstration_is_reported_not_silent(inputs, caplog):
+    d = inputs
+    assert main(_args(d, **{"--others": d / "absent.parquet", "--metrics": d / "o2" / "m.json",
+                            "--out-dir": d / "o2"})) == 0
+    m = json.loads((d / "o2" / "m.json").read_text())
+    assert m["targets"]["piano_human"]["status"] == "not run" and "absent.parquet" in m["targets"]["piano_human"]["reason"]
+
+
+def test_bad_params_and_inputs_are_errors_naming_them(inputs, tmp_path, capsys):
+    d = inputs
+    prm = yaml.safe_load((d / "params.yaml").read_text())
+    prm["imitate"]["command"] = "u_next"
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(prm))
+    assert main(_args(d, **{"--params": tmp_path / "p.yaml"})) == 2
+    assert "imitate.command" in capsys.readouterr().err
+    observed_table(tmp_path / "fast.parquet", np.full((4, 4), 100.0), [], fps=30.0)
+    assert main(_args(d, **{"--others": tmp_path / "fast.parquet"})) == 2
+    assert "fast.parquet" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -1,0 +1,171 @@
+"""The closed loop in the real simulator: the model and the Cartesian baseline move the hand
+towards a reachable target; bad targets are reported; commands saturate; the model sees only
+the imitation case."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline import layout
+from pipeline.capture.record import scene_config
+from pipeline.control.cartesian import CartesianController, Kinematics, reproject, triangulate
+from pipeline.control.loop import ModelController, check_case, run_target
+from pipeline.control.targets import Target
+from pipeline.errors import ParamError
+
+START = np.array([-35.0, 35.0, 0.0, 50.0])
+GOAL = START + np.array([-6.0, 4.0, 6.0, 10.0])
+
+
+@pytest.fixture(scope="module")
+def kin(plant, babble):
+    k = Kinematics(scene_config(babble), plant.limits)
+    yield k
+    k.close()
+
+
+@pytest.fixture(scope="module")
+def goal_v(plant):
+    """Where the robot sees its own hand at GOAL: a target it can reach."""
+    return plant.place(GOAL).v
+
+
+def constant_target(v, steps, start=START):
+    return Target("test", "babbling", np.arange(steps + 1), np.arange(steps + 1) / 4.0,
+                  np.tile(np.asarray(v, float), (steps + 1, 1)), np.asarray(start, float), "test")
+
+
+def px_distance(a, b):
+    d = np.asarray(a) - np.asarray(b)
+    return float((np.hypot(d[0], d[1]) + np.hypot(d[2], d[3])) / 2)
+
+
+def test_the_model_moves_the_hand_towards_a_reachable_target(plant, workspace_model, goal_v, imitate_cfg):
+    """A reachable path from the start to GOAL, one step per sample (the robot's own views at
+    poses on the way), then GOAL held: the hand follows and the distance to GOAL shrinks."""
+    net, norm = workspace_model
+    path = [plant.place(START + (GOAL - START) * a).v for a in np.linspace(0, 1, 7)]
+    target = Target("path", "babbling", np.arange(9), np.arange(9) / 4, np.array(path + [path[-1]] * 2), START, "t")
+    ctrl = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls)
+    run = run_target(plant, ctrl, target, imitate_cfg)
+    assert [r["status"] for r in run.rows] == ["ok"] * 8
+    dist = [px_distance(r["v"], goal_v) for r in run.rows]
+    d0 = px_distance(path[0], goal_v)
+    assert d0 > 20  # the goal is well away from the start
+    assert all(b < a for a, b in zip([d0] + dist[:5], dist[:6])), (d0, dist)  # closer at every step on the way
+    assert dist[-1] < 0.25 * d0, (d0, dist)
+    err = [px_distance(r["v"], r["target"]) for r in run.rows]
+    assert max(err) < 8.0, err  # on the path all along
+
+
+def test_the_model_moves_the_hand_towards_a_held_target(plant, workspace_model, goal_v, imitate_cfg):
+    net, norm = workspace_model
+    ctrl = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls)
+    run = run_target(plant, ctrl, constant_target(goal_v, 5), imitate_cfg)
+    dist = [px_distance(r["v"], goal_v) for r in run.rows]
+    d0 = px_distance(plant.place(START).v, goal_v)
+    assert dist[0] < d0 and dist[-1] < 0.25 * d0, (d0, dist)
+
+
+def test_the_cartesian_baseline_reaches_a_reachable_target(plant, goal_v, imitate_cfg, kin):
+    cart = CartesianController(kin, plant.eyes, imitate_cfg, 1 / plant.babble.sample_rate, plant.dt_control)
+    run = run_target(plant, cart, constant_target(goal_v, 4), imitate_cfg, reach=cart.reach)
+    assert [r["status"] for r in run.rows] == ["ok"] * 4
+    # the hand centre gets to the triangulated target (the joints need not be GOAL's: 4 joints, a 3D point) ...
+    hand = kin.hand(np.radians(run.rows[-1]["q"]))
+    assert np.linalg.norm(hand - triangulate(plant.eyes, goal_v)) < 0.01
+    # ... which is off GOAL's hand by the tracker's error (its blob centroid is not the mesh's)
+    assert np.linalg.norm(hand - kin.hand(np.radians(GOAL))) < 0.06  # measured over the babbling: p95 5.9 cm
+    assert px_distance(run.rows[-1]["v"], goal_v) < 10.0 < px_distance(plant.place(START).v, goal_v)
+
+
+def test_triangulation_inverts_the_projection(plant):
+    point = plant.place(GOAL).hand
+    v = reproject(plant.eyes, point)
+    assert np.allclose(triangulate(plant.eyes, v), point, atol=1e-6)
+
+
+def test_bad_target_steps_are_reported_not_crashed_on(plant, small_model, goal_v, imitate_cfg, kin):
+    _, net, norm, _ = small_model
+    v = np.tile(goal_v, (6, 1))
+    v[2] = np.nan  # lost in the demonstration
+    v[3, 0] = 400.0  # leaves the left image (320 px wide)
+    far = plant.place(GOAL).hand + np.array([0.0, 0.0, 0.0])
+    far = kin.shoulder + 3 * (far - kin.shoulder)  # three times the hand's distance from the shoulder
+    v[4] = reproject(plant.eyes, far)
+    assert np.all(np.isfinite(v[4])) and np.all(v[4] > 0) and np.all(v[4, 0::2] < 320) and np.all(v[4, 1::2] < 240)
+    target = Target("bad", "observed", np.arange(6), np.arange(6) / 4, v, START, "test")
+    cart = CartesianController(kin, plant.eyes, imitate_cfg, 0.25, plant.dt_control)
+    model = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls)
+    for ctrl in (model, cart):
+        run = run_target(plant, ctrl, target, imitate_cfg, reach=cart.reach)
+        status = [r["status"] for r in run.rows]
+        assert status[1:4] == ["skipped:lost", "skipped:out_of_image", "skipped:out_of_reach"], status
+        assert status[0] in ("ok", "lost") and status[4] in ("ok", "lost")
+        assert np.allclose([run.rows[i]["u"] for i in (1, 2, 3)], 0.0)  # the arm held still
+        assert run.stopped is None
+
+
+def test_a_run_of_skipped_steps_stops_the_run_with_its_reason(plant, imitate_cfg, kin, goal_v):
+    v = np.full((imitate_cfg.max_skipped + 5, 4), np.nan)
+    v[0] = goal_v
+    cart = CartesianController(kin, plant.eyes, imitate_cfg, 0.25, plant.dt_control)
+    n = len(v)
+    run = run_target(plant, cart, Target("gone", "observed", np.arange(n), np.arange(n) / 4, v, START, "t"),
+                     imitate_cfg, reach=cart.reach)
+    assert len(run.rows) == imitate_cfg.max_skipped
+    assert run.stopped and "lost" in run.stopped
+
+
+def test_commands_saturate_at_the_speed_and_joint_limits(plant):
+    lo, hi = plant.limits[:, 0], plant.limits[:, 1]
+    near_top = hi - np.array([0.5, 0.5, 0.5, 0.5])
+    plant.place(near_top)
+    sent, _ = plant.act(lambda c, q: np.full(4, 1000.0))
+    assert np.all(sent <= (hi - near_top) / plant.dt_control + 1e-6)  # stops at the joint limits
+    plant.place(START)
+    sent, _ = plant.act(lambda c, q: np.array([-1000.0, 1000.0, -1000.0, 1000.0]))
+    assert np.allclose(np.abs(sent), plant.speed_limit)  # the speed limit of babbling
+    for _ in range(6):  # keep pushing: the joints stay inside the box
+        plant.act(lambda c, q: np.array([-1000.0, 1000.0, -1000.0, 1000.0]))
+    q = plant.observe().q
+    assert np.all(q >= lo - 1.0) and np.all(q <= hi + 1.0)
+
+
+def test_the_model_sees_only_q_prev_v_t_and_v_prev(plant, small_model):
+    _, net, norm, _ = small_model
+    mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
+    ctrl = ModelController(net, norm, mask, "u_prev", plant.controls)
+    obs = plant.place(START)
+    target = obs.v + np.array([5.0, -5.0, 5.0, -5.0])
+    ctrl.plan(obs, target, obs.v)
+    x = ctrl.last_input
+    assert np.all(x[~mask] == layout.MISSING)
+    expected = np.full(layout.DIM, np.nan)
+    expected[layout.BLOCKS["q_prev"].slice] = obs.q
+    expected[layout.BLOCKS["v_prev"].slice] = obs.v
+    expected[layout.BLOCKS["v_t"].slice] = target
+    with np.errstate(invalid="ignore"):
+        assert np.allclose(x[mask], norm.normalise(expected)[mask])
+    assert set(layout.CHANNELS[i].split(".")[0] for i in np.nonzero(mask)[0]) == {"q_prev", "v_t", "v_prev"}
+
+
+def test_a_case_the_loop_cannot_fill_is_a_param_error():
+    with pytest.raises(ParamError, match="u_prev"):
+        check_case(["q_prev", "v_t", "v_prev", "u_prev"])
+    with pytest.raises(ParamError, match="v_t"):
+        check_case(["q_prev", "v_prev"])
+
+
+@pytest.mark.parametrize("command", ["u_t", "ramp"])
+def test_every_command_choice_runs_and_is_saturated(plant, small_model, goal_v, imitate_cfg, command):
+    _, net, norm, _ = small_model
+    ctrl = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), command, plant.controls)
+    run = run_target(plant, ctrl, constant_target(goal_v, 3), imitate_cfg)
+    u = np.array([r["u"] for r in run.rows])
+    assert len(run.rows) == 3 and np.all(np.abs(u) <= plant.speed_limit + 1e-9)
+    a, b = (ctrl.commands(plant.observe().q, goal_v, goal_v)[k] for k in ("u_prev", "u_t"))
+    profile, _, _ = ctrl.plan(plant.observe(), goal_v, goal_v)
+    expect_first = b if command == "u_t" else a
+    assert np.allclose(profile(0, None), expect_first)
