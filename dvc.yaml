@@ -8,6 +8,46 @@ stages:
       - babble
     outs:
       - data/raw/babbling.mcap
+  observe:
+    cmd: python -m pipeline observe --params params.yaml --out-dir data/raw/others
+    deps:
+      - pipeline/capture/observe.py
+      - pipeline/capture/record.py
+      - pipeline/capture/mcap_io.py
+      - pipeline/capture/render_worker.py
+      - pipeline/simulation
+    params:
+      - observe
+      # the scene the recording shares with the babbling (observe.SCENE_KEYS)
+      - babble.sample_rate
+      - babble.control_rate
+      - babble.physics_rate
+      - babble.eye_tilt
+      - babble.eye_version
+      - babble.near_plane
+      - babble.far_plane
+      - babble.keyboard_position
+      - babble.image_format
+      - babble.jpeg_quality
+    outs:
+      - data/raw/others/piano_human.mcap
+      - data/raw/others/free_motion.mcap
+  track_others:
+    foreach: [piano_human, free_motion]
+    do:
+      cmd: python -m pipeline track --params params.yaml --input data/raw/others/${item}.mcap --frames data/processed/others/${item}.parquet --metrics reports/metrics/tracking_${item}.json
+      deps:
+        - data/raw/others/${item}.mcap
+        - pipeline/perception
+        - pipeline/dataset/frames.py
+        - pipeline/capture/reading.py
+      params:
+        - track
+      outs:
+        - data/processed/others/${item}.parquet
+      metrics:
+        - reports/metrics/tracking_${item}.json:
+            cache: false
   track:
     cmd: python -m pipeline track --params params.yaml --input data/raw/babbling.mcap --frames data/processed/frames.parquet --meta-dir data/processed/meta --metrics reports/metrics/tracking.json
     deps:
@@ -70,3 +110,25 @@ stages:
     outs:
       - reports/tables/reconstruction.md:
           cache: false
+  predict:
+    cmd: >-
+      python -m pipeline predict --params params.yaml --model models/mvae.pt --test data/processed/test.parquet
+      --normalisation data/processed/normalisation.json --frames data/processed/frames.parquet
+      --others data/processed/others/piano_human.parquet data/processed/others/free_motion.parquet
+      --metrics reports/metrics/prediction.json --out-dir reports/predictions
+    deps:
+      - models/mvae.pt
+      - data/processed/test.parquet
+      - data/processed/normalisation.json
+      - data/processed/frames.parquet
+      - data/processed/others/piano_human.parquet
+      - data/processed/others/free_motion.parquet
+      - pipeline/evaluation/predict.py
+    params:
+      - predict
+      - cases
+    metrics:
+      - reports/metrics/prediction.json:
+          cache: false
+    outs:
+      - reports/predictions

@@ -32,6 +32,7 @@ from pipeline.errors import DataError
 from pipeline.evaluation.metrics import mse_percent
 from pipeline.io import write_json
 from pipeline.models import load_checkpoint
+from pipeline.perception.observed import read_observed
 
 log = logging.getLogger(__name__)
 SECTION = "predict"
@@ -132,14 +133,6 @@ def observed_sequence(name: str, df: pd.DataFrame, norm: Normalisation, mask: np
     rows = layout.apply_mask(rows, mask)
     keep = seen
     return Sequence(name, samples[keep], v[keep], samples[k], rows)
-
-
-def read_observed(path) -> pd.DataFrame:
-    cols = ["sample", *F.columns("v")]
-    df, meta = tables.read_table(path, cols, "observed")
-    if meta.get("kind") != "observed":
-        raise DataError(path, f"not an observed table (its kind is {meta.get('kind')!r}, expected 'observed')")
-    return df
 
 
 def model_fn(model: torch.nn.Module):
@@ -248,7 +241,8 @@ def run(args) -> int:
                                    "multi-step prediction needs rows in time order")
     sources = [own_sequence(rows, samples.astype(np.int64), in_mask)]
     for path in args.others:
-        sources.append(observed_sequence(Path(path).stem, read_observed(path), norm, in_mask, path))
+        df, info = read_observed(path)
+        sources.append(observed_sequence(info.get("agent") or Path(path).stem, df, norm, in_mask, path))
     result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
               "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER}
     one_tabs, multi_tabs = [], []

@@ -13,6 +13,7 @@ from pipeline.errors import DataError
 from pipeline.evaluation import predict as PR
 from pipeline.models import build_model, save_checkpoint
 from pipeline.models.base import ModelOutput
+from pipeline.perception import observed as OBS
 from tests.conftest import ROOT
 
 V_T, V_PREV = layout.BLOCKS["v_t"].slice, layout.BLOCKS["v_prev"].slice
@@ -85,11 +86,18 @@ def test_rollout_feeds_back_only_the_shift_case_blocks_and_clips_them():
 
 
 def observed_frame(n=10, lost=(4,)):
+    """An observed table (pipeline.perception.observed) of a hand moving at constant speed."""
     v = np.stack([100 + 3.0 * np.arange(n), 80 + np.arange(n), 90 + 3.0 * np.arange(n), 80 + np.arange(n)], 1)
     v[list(lost)] = np.nan
-    df = pd.DataFrame(v, columns=F.columns("v"))
-    df.insert(0, "sample", np.arange(n))
-    return df
+    gone = np.zeros((n, 2), bool)
+    gone[list(lost)] = True
+    return OBS.to_frame({"sample": np.arange(n), "time": np.arange(n) / 4.0, "v": v, "v_true": v, "v_features": v,
+                         "lost": gone, "edge": np.zeros((n, 2), bool), "in_view": ~gone,
+                         "hand_pixels": np.where(gone, 0, 200), "s": np.full(n, -1)})
+
+
+def write_observed(path, df):
+    tables.write_table(path, df, {"kind": "observed", "agent": path.stem, "fps": 4.0, "notes": []})
 
 
 def test_others_are_seen_through_vision_only_and_pairs_skip_lost_frames():
@@ -108,7 +116,7 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     tables.write_complete(tmp_path / "test.parquet", rows[:100], row_numbers=runs, sequential=True)
     norm = Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 320.0), layout.UNITS)
     norm.save(tmp_path / "norm.json")
-    tables.write_table(tmp_path / "piano_human.parquet", observed_frame(40, lost=(7, 20)), {"kind": "observed"})
+    write_observed(tmp_path / "piano_human.parquet", observed_frame(40, lost=(7, 20)))
     args = ["predict", "--params", str(ROOT / "params.yaml"), "--model", str(ckpt), "--test", str(tmp_path / "test.parquet"),
             "--normalisation", str(tmp_path / "norm.json"), "--others", str(tmp_path / "piano_human.parquet"),
             "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
@@ -129,8 +137,10 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     assert "not sequential" in capsys.readouterr().err
     # a frames table is not an observed table
     tables.write_table(tmp_path / "frames.parquet", observed_frame(), {"kind": "frames"})
-    with pytest.raises(DataError, match="not an observed table"):
-        PR.read_observed(tmp_path / "frames.parquet")
+    bad = list(args)
+    bad[bad.index(str(tmp_path / "piano_human.parquet"))] = str(tmp_path / "frames.parquet")
+    assert main(bad) == 2
+    assert "not an observed table" in capsys.readouterr().err
 
 
 def test_params_are_checked(tmp_path):
