@@ -38,8 +38,9 @@ from pipeline.perception import config as track_config
 
 log = logging.getLogger(__name__)
 
-PAPER = {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13},
-         "units": "MSE% on the four v dims"}
+PAPER = {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13}}  # MSE% on the 4 v dims
+TRAJECTORY_COLUMNS = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
+                      *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
 
 
 def add_arguments(parser) -> None:
@@ -186,7 +187,7 @@ def run(args) -> int:
     metrics["runtime_s"] = round(time.perf_counter() - t_start, 1)
 
     all_runs = [r for by in results.values() for runs in by.values() for r in runs]
-    traj = pd.DataFrame([row for r in all_runs for row in _rows(r)])
+    traj = pd.DataFrame([row for r in all_runs for row in _rows(r)], columns=TRAJECTORY_COLUMNS)
     notes = pd.DataFrame([{"target": r.target, "controller": r.controller, "time": t, "note": int(n), "velocity": int(v)}
                           for r in all_runs for t, n, v in r.notes],
                          columns=["target", "controller", "time", "note", "velocity"]).astype(
