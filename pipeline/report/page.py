@@ -113,6 +113,13 @@ def prediction_table(m: dict, path) -> list[str]:
         o = s.get("one_step", {})
         lines.append(f"| {name} | 1 (one step) | {f2(o.get('mse_percent'), 3)} | {f2(o.get('px_mean'))} | "
                      f"{f2(o.get('std_px_mean'))} | - | {paper.get('others', {}).get(name, '-')} |")
+    swing = own.get("within_swing")
+    if swing:
+        lines += ["", "Within the swing in progress (rollouts whose predicted sample is still in the start's babbling "
+                  "cycle, as the paper's Fig. 8 follows one swing):", "",
+                  "| steps ahead | rollouts | MSE% | px per eye |", "|---|---|---|---|"]
+        for h, w in sorted(swing.items(), key=lambda kv: int(kv[0])):
+            lines.append(f"| {h} | {w.get('rows', '-')} | {f2(w.get('mse_percent'), 3)} | {f2(w.get('px_mean'))} |")
     return lines
 
 

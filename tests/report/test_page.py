@@ -178,3 +178,18 @@ def test_report_params_are_checked():
         from_params({"cases": cases, "report": {"colour": "red"}})
     with pytest.raises(ParamError, match="report.figure_rows"):
         from_params({"cases": cases, "report": {"figure_rows": [5, 2]}})
+
+
+def test_prediction_table_reads_every_horizon_and_the_swing():
+    from pipeline.report.page import prediction_table
+
+    step = lambda x: {"mse_percent": x, "px_mean": 10 * x, "std_px_mean": 1.0, "mean_to": {"mse_percent": x / 2}}
+    m = {"self": {"one_step": step(0.05), "multi_step": {"1": step(0.05), "50": step(3.0)},
+                  "within_swing": {"1": {"rows": 9, "mse_percent": 0.06, "px_mean": 6.5}}},
+         "others": {"free_motion": {"one_step": step(0.7)}},
+         "paper": {"self": {"one_step": 0.21, "multi_step_50": 0.42}, "others": {"free_motion": 0.69}}}
+    text = "\n".join(prediction_table(m, "prediction.json"))
+    assert "| self | 1 | 0.050 | 0.50 | 1.00 | 0.025 | 0.21 |" in text
+    assert "| self | 50 | 3.000 | 30.00 | 1.00 | 1.500 | 0.42 |" in text
+    assert "| free_motion | 1 (one step) | 0.700 | 7.00 | 1.00 | - | 0.69 |" in text
+    assert "| 1 | 9 | 0.060 | 6.50 |" in text
