@@ -51,23 +51,23 @@ def inputs(small, tmp_path_factory):
     assert main(["evaluate", *base, "--test", str(small["test"]), "--models", str(small["model"]),
                  "--normalisation", str(small["norm"]), "--metrics", str(p["metrics"] / "reconstruction.json"),
                  "--table", str(p["tables"] / "reconstruction.md")]) == 0
-    # others: the test rows again under another name, seen through the robot's eyes
+    assert main(["predict", *base, "--model", str(small["model"]), "--test", str(small["test"]),
+                 "--normalisation", str(small["norm"]), "--out-dir", str(p["pred"]),
+                 "--metrics", str(p["metrics"] / "prediction.json")]) == 0
+    # an other agent: predict's own output for self, copied under another source name (the
+    # observed tables' schema belongs to the observe stage)
     import pandas as pd
 
-    from pipeline.dataset import tables
+    from pipeline.dataset.tables import read_table, write_table
 
-    frames_others = d / "piano_human.parquet"
-    rows, samples, _ = tables.read_complete(small["test"])
-    from pipeline.dataset.normalisation import Normalisation
-    from pipeline.dataset import frames as F
-    from pipeline import layout
-
-    px = Normalisation.load(small["norm"]).denormalise(rows)[:, layout.BLOCKS["v_t"].slice]
-    tables.write_table(frames_others, pd.DataFrame({"sample": samples.astype("int64"),
-                                                    **dict(zip(F.columns("v"), px.T))}), {"kind": "observed"})
-    assert main(["predict", *base, "--model", str(small["model"]), "--test", str(small["test"]),
-                 "--normalisation", str(small["norm"]), "--others", str(frames_others),
-                 "--out-dir", str(p["pred"]), "--metrics", str(p["metrics"] / "prediction.json")]) == 0
+    for name in ("one_step", "multi_step"):
+        path = p["pred"] / f"{name}.parquet"
+        df, meta = read_table(path, ["source"], name)
+        full = pd.read_parquet(path)
+        write_table(path, pd.concat([full, full.assign(source="piano_human")], ignore_index=True), meta)
+    pm = json.loads((p["metrics"] / "prediction.json").read_text())
+    pm["others"] = {"piano_human": {"one_step": pm["self"]["one_step"]}}
+    (p["metrics"] / "prediction.json").write_text(json.dumps(pm))
     assert main(["compare", "--model", f"mvae={p['metrics'] / 'reconstruction.json'}",
                  "--model", f"vae={p['metrics'] / 'reconstruction.json'}", "--out", str(p["tables"] / "comparison.md"),
                  "--json", str(p["metrics"] / "comparison.json"), "--chart", str(p["tables"] / "comparison.svg")]) == 0
