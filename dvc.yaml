@@ -132,3 +132,57 @@ stages:
           cache: false
     outs:
       - reports/predictions
+  imitate:
+    cmd: >-
+      python -m pipeline imitate --params params.yaml --model models/mvae.pt
+      --normalisation data/processed/normalisation.json --frames data/processed/frames.parquet
+      --test data/processed/test.parquet --others data/processed/others/piano_human.parquet
+      --metrics reports/metrics/imitation.json --out-dir reports/imitation
+    deps:
+      - models/mvae.pt
+      - data/processed/normalisation.json
+      - data/processed/frames.parquet
+      - data/processed/test.parquet
+      - data/processed/others/piano_human.parquet
+      - pipeline/control
+      - pipeline/simulation
+      - pipeline/perception
+      - pipeline/capture/babbling.py
+      - pipeline/capture/config.py
+      - pipeline/capture/record.py
+      - pipeline/models
+    params:
+      - imitate
+      - cases
+      - track
+      - babble.sample_rate
+      - babble.control_rate
+      - babble.physics_rate
+      - babble.joint_limits
+      - babble.eye_tilt
+      - babble.eye_version
+      - babble.near_plane
+      - babble.far_plane
+      - babble.keyboard_position
+      - babble.touch_threshold
+    metrics:
+      - reports/metrics/imitation.json:
+          cache: false
+    outs:
+      - reports/imitation
+  summarise:
+    cmd: >-
+      python -m pipeline summarise --reconstruction reports/metrics/reconstruction.json
+      --prediction reports/metrics/prediction.json --imitation reports/metrics/imitation.json
+      --table reports/tables/summary.md --json reports/metrics/summary.json
+    deps:
+      - reports/metrics/reconstruction.json
+      - reports/metrics/prediction.json
+      - reports/metrics/imitation.json
+      - pipeline/evaluation/summary.py
+    metrics:
+      - reports/metrics/summary.json:
+          cache: false
+    outs:
+      - reports/tables/summary.md:
+          cache: false

@@ -122,13 +122,16 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
         units = f"{res['px_mean']:.1f} px"
         notes = res.get("notes")
         if notes:
-            units += (f"; keys: precision {notes['precision']:.2f}, recall {notes['recall']:.2f} "
+            f2 = lambda x: "n/a" if x is None else f"{x:.2f}"  # precision is undefined when nothing is played
+            units += (f"; keys: precision {f2(notes.get('precision'))}, recall {f2(notes.get('recall'))} "
                       f"({len(notes['played'])} played, {len(notes['demonstrated'])} demonstrated)")
         versus = None
         if controller == "cartesian":  # a baseline: what counts is that the model's loop beats it
             model = imitation["targets"][target].get("model") or {}
             versus = model.get("mse_percent")
         add(task, label, PAPER["imitation"][paper], res["mse_percent"], units, versus)
+        if notes:  # the paper's robot hit the keys demonstrated: that is part of the cell
+            out[-1]["keys_recall"] = notes.get("recall")
     return out
 
 
@@ -148,12 +151,14 @@ def markdown(table: list[dict]) -> str:
             lines.append(f"| {task} | {r['measure']} | {paper} | not run | | |")
             continue
         ok = "yes" if r["ours"] <= r["paper"] else "no"
+        if r.get("keys_recall") is not None and r["keys_recall"] < 1:
+            ok = f"no: not every key demonstrated was hit (recall {r['keys_recall']:.2f})"
         if r.get("versus") is not None:  # a baseline row
             ok = (f"baseline: the model's loop, {r['versus']:.2f} %, is "
                   + ("better" if r["versus"] < r["ours"] else "not better"))
         lines.append(f"| {task} | {r['measure']} | {paper} | {r['ours']:.2f} % | {r['ours_units']} | {ok} |")
     scored = [r for r in table if r["ours"] is not None and r.get("versus") is None]
-    met = sum(r["ours"] <= r["paper"] for r in scored)
+    met = sum(r["ours"] <= r["paper"] and (r.get("keys_recall") is None or r["keys_recall"] >= 1) for r in scored)
     not_run = sum(r["ours"] is None for r in table)
     lines += ["", f"At or below the paper's: {met} of {len(scored)} measured cells of the model "
                   f"({not_run} not run).", ""]

@@ -38,6 +38,11 @@ def test_the_table_has_the_papers_rows_with_ours_beside():
     assert free["ours"] is None  # not in prediction.json: not run
     keys = [r for r in table if r["measure"].startswith("Playing keys")][0]
     assert "recall 0.67 (2 played, 3 demonstrated)" in keys["ours_units"]
+    doc = imitation()
+    doc["targets"]["piano_human"]["model"]["notes"].update(played=[], precision=None, recall=0.0)
+    keys = [r for r in S.rows(imitation=doc) if r["measure"].startswith("Playing keys")][0]
+    assert "precision n/a, recall 0.00 (0 played, 3 demonstrated)" in keys["ours_units"]
+    assert "no: not every key demonstrated was hit (recall 0.00)" in S.markdown([keys])
     md = S.markdown(table)
     assert "| Reconstruction | Joint pos. | 0.46 % (≈ 1.29 deg) | 0.10 % | 1.10 deg (MAE) | yes |" in md
     assert "| Free motion (the paper: Imperial-PRL-KSC) | 0.69 % (≈ 6 px) | not run |" in md
