@@ -97,7 +97,10 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
         add(task, "Single step", PAPER["prediction_self"]["one_step"], one["mse_percent"],
             f"{one['px_mean']:.1f} px")
         steps = _get(prediction, "self.multi_step", pred_src)
-        h = max(steps, key=int)
+        scored = [k for k, v in steps.items() if v.get("mse_percent") is not None]
+        if not scored:
+            raise DataError(pred_src, "self.multi_step has no horizon with scored rows", column="self.multi_step")
+        h = max(scored, key=int)  # the longest horizon that the test runs were long enough for
         m = steps[h]
         add(task, f"Multi-step ({h} steps: mean over steps 1-{h}; at step {h})",
             PAPER["prediction_self"]["multi_step_50"], m["mean_to"]["mse_percent"],

@@ -38,6 +38,10 @@ def test_the_table_has_the_papers_rows_with_ours_beside():
     assert free["ours"] is None  # not in prediction.json: not run
     keys = [r for r in table if r["measure"].startswith("Playing keys")][0]
     assert "recall 0.67 (2 played, 3 demonstrated)" in keys["ours_units"]
+    short = prediction()
+    short["self"]["multi_step"]["50"] = {"rows": 0, "mean_to": {}}  # test runs shorter than 50 steps
+    multi = [r for r in S.rows(prediction=short) if r["measure"].startswith("Multi-step")][0]
+    assert multi["measure"].startswith("Multi-step (1 steps")
     doc = imitation()
     doc["targets"]["piano_human"]["model"]["notes"].update(played=[], precision=None, recall=0.0)
     keys = [r for r in S.rows(imitation=doc) if r["measure"].startswith("Playing keys")][0]
