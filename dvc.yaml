@@ -186,3 +186,94 @@ stages:
     outs:
       - reports/tables/summary.md:
           cache: false
+  record_reconstruction:
+    cmd: >-
+      python -m pipeline record reconstruction --params params.yaml --test data/processed/test.parquet
+      --model models/mvae.pt --normalisation data/processed/normalisation.json --out reports/recordings/reconstruction.rrd
+    deps:
+      - data/processed/test.parquet
+      - data/processed/normalisation.json
+      - models/mvae.pt
+      - pipeline/report/record.py
+      - pipeline/report/recordings.py
+      - pipeline/report/series.py
+    params:
+      - cases
+      - report.reconstruction_cases
+    outs:
+      - reports/recordings/reconstruction.rrd
+  record_tracking:
+    cmd: >-
+      python -m pipeline record tracking --params params.yaml --mcap data/raw/babbling.mcap
+      --frames data/processed/frames.parquet --out reports/recordings/tracking.rrd
+    deps:
+      - data/raw/babbling.mcap
+      - data/processed/frames.parquet
+      - pipeline/report/record.py
+      - pipeline/report/recordings.py
+      - pipeline/report/inputs.py
+    params:
+      - report.tracking_samples
+      - report.jpeg_quality
+    outs:
+      - reports/recordings/tracking.rrd
+  record_prediction:
+    cmd: >-
+      python -m pipeline record prediction --params params.yaml --one-step reports/predictions/one_step.parquet
+      --multi-step reports/predictions/multi_step.parquet --out reports/recordings/prediction.rrd
+    deps:
+      - reports/predictions
+      - pipeline/report/record.py
+      - pipeline/report/recordings.py
+      - pipeline/report/inputs.py
+    params:
+      - report.multi_step_every
+    outs:
+      - reports/recordings/prediction.rrd
+  record_imitation:
+    cmd: >-
+      python -m pipeline record imitation --params params.yaml --trajectories reports/imitation/trajectories.parquet
+      --notes reports/imitation/notes.parquet --out reports/recordings/imitation.rrd
+    deps:
+      - reports/imitation
+      - pipeline/report/record.py
+      - pipeline/report/recordings.py
+      - pipeline/report/inputs.py
+      - pipeline/simulation/robot.py
+    params:
+      - report.arm_links
+      - report.meshes
+    outs:
+      - reports/recordings/imitation.rrd
+
+plots:
+  - training_loss:
+      title: "Training loss per epoch (seed 0)"
+      x: step
+      y:
+        dvclive/seed_0/plots/metrics/train/loss.tsv: loss
+        dvclive/seed_0/plots/metrics/train/recon.tsv: recon
+      x_label: epoch
+      y_label: loss
+  - heldout_table4:
+      title: "Held-out MSE%: forward, inverse, imitation (seed 0)"
+      x: step
+      y:
+        dvclive/seed_0/plots/metrics/heldout/forward_model.tsv: forward_model
+        dvclive/seed_0/plots/metrics/heldout/inverse_model.tsv: inverse_model
+        dvclive/seed_0/plots/metrics/heldout/imitation.tsv: imitation
+      x_label: epoch
+      y_label: MSE%
+  - heldout_reconstruction:
+      title: "Held-out reconstruction MSE% per modality (seed 0)"
+      x: step
+      y:
+        dvclive/seed_0/plots/metrics/heldout/reconstruction_complete.q.tsv: reconstruction_complete.q
+        dvclive/seed_0/plots/metrics/heldout/reconstruction_complete.v.tsv: reconstruction_complete.v
+        dvclive/seed_0/plots/metrics/heldout/reconstruction_partial.q.tsv: reconstruction_partial.q
+        dvclive/seed_0/plots/metrics/heldout/reconstruction_partial.v.tsv: reconstruction_partial.v
+      x_label: epoch
+      y_label: MSE%
+  - dvclive/seed_0/plots/metrics/train/lr.tsv:
+      x: step
+      y: lr
