@@ -102,8 +102,10 @@ imitate:
   segments: 6             # held-out babbling trajectories (contiguous runs of the test split)
   segment_steps: 50       # control steps per segment, at babble.sample_rate
   command: u_prev         # the model's command sent: u_prev | u_t | ramp (docs/imitation.md: measured)
+  command_gain: 1.0       # the model's command x this before it is sent; 1.0 = the paper's loop (a diagnosis knob, docs/imitation.md)
   compare_commands: true  # also run the model with the other two commands on the babbling targets
   piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
+  cartesian_point: end_effector  # the baseline's placed point: end_effector (iKin's palm frame, the paper's) | hand_centre (an oracle); the other runs beside as a reference
   ik_iterations: 60       # damped least squares
   ik_damping: 0.02        # m
   ik_tolerance: 0.06      # m: a larger IK residual = unreachable target (cartesian: step skipped); tracked-px triangulation error p95 5.9 cm

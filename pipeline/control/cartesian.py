@@ -6,9 +6,17 @@ inverse kinematics for the four arm joints, move there with joint velocity contr
   calibration measures pixels from the image's edge (cx = 160 for 320 columns), the same
   convention as the tracker's outputs (pixel centres at i + 0.5), so tracked pixels go in as
   they are.
-- The point placed is the hand centre (``View.hand_position``: the hand mesh's area-weighted
-  centroid), the point the ground truth projects and the one the tracker's blob centroid
-  approximates.
+- The point placed (``imitate.cartesian_point``):
+  - ``end_effector`` (default, the paper's baseline): the arm chain's end-effector frame, the
+    one the iCub's Cartesian controller (iKin) controls: the palm frame ``r_hand_dh_frame``
+    of the icub-models URDF, a fixed frame that URDF_MERGE_FIXED_LINKS merges into
+    ``r_hand``; its offset in the ``r_hand`` frame is read from the URDF's fixed joints
+    (``end_effector_offset``). The controller does not know where the tracker's blob is on
+    the hand: the paper's "2D positions ... probably not a perfect representation of the 3D
+    position of the hand".
+  - ``hand_centre``: the hand mesh's area-weighted centroid (``View.hand_position``), the
+    point the ground truth projects and the one the tracker's blob centroid approximates:
+    an oracle the iCub's controller does not have (run beside as a reference).
 - IK: damped least squares on a finite-difference Jacobian of that point, in a kinematic
   copy of the arm (a render-only View client of its own), the joints projected into the
   babbling box (babble.joint_limits) at every iteration.
@@ -17,13 +25,41 @@ inverse kinematics for the four arm joints, move there with joint velocity contr
 from __future__ import annotations
 
 import itertools
+import xml.etree.ElementTree as ET
 
 import cv2
 import numpy as np
 import pybullet as p
 
+from pipeline.errors import DataError
 from pipeline.simulation import cameras
+from pipeline.simulation.robot import HAND_LINK, _rpy_matrix, model_file
 from pipeline.simulation.scene import View
+
+END_EFFECTOR_FRAME = "r_hand_dh_frame"  # iKin's right-arm end-effector (palm) frame in icub-models
+POINTS = ("end_effector", "hand_centre")
+
+
+def end_effector_offset(urdf=None, frame: str = END_EFFECTOR_FRAME, link: str = HAND_LINK) -> np.ndarray:
+    """Position (m) of ``frame`` in ``link``'s frame, composed along the URDF's fixed joints
+    from ``link`` down to ``frame`` (the frames URDF_MERGE_FIXED_LINKS merges into ``link``)."""
+    path = model_file() if urdf is None else urdf
+    root = ET.parse(path).getroot()
+    fixed = {j.find("child").get("link"): j for j in root.findall("joint") if j.get("type") == "fixed"}
+    chain, name = [], frame
+    while name != link:
+        joint = fixed.get(name)
+        if joint is None:
+            raise DataError(str(path), f"no chain of fixed joints from link '{link}' to frame '{frame}'")
+        chain.append(joint)
+        name = joint.find("parent").get("link")
+    pos, rot = np.zeros(3), np.eye(3)
+    for joint in reversed(chain):  # link -> ... -> frame
+        origin = joint.find("origin")
+        xyz = np.array([float(v) for v in (origin.get("xyz", "0 0 0") if origin is not None else "0 0 0").split()])
+        rpy = [float(v) for v in (origin.get("rpy", "0 0 0") if origin is not None else "0 0 0").split()]
+        pos, rot = pos + rot @ xyz, rot @ _rpy_matrix(rpy)
+    return pos
 
 
 def projection(eye: cameras.Eye) -> np.ndarray:
@@ -45,12 +81,14 @@ def reproject(eyes: dict, point: np.ndarray) -> np.ndarray:
 
 
 class Kinematics:
-    """Forward kinematics of the hand centre in a client of its own (never the physics one)."""
+    """Forward kinematics of a point of the hand in a client of its own (never the physics
+    one): ``hand`` the hand centre, ``point(q, local)`` any point given in the hand link's frame."""
 
     def __init__(self, config, limits_deg: np.ndarray):
         self.view = View(config)
         self.arm = self.view.robot.arm
         self.limits = np.radians(np.asarray(limits_deg, dtype=float))
+        self.locals = {"hand_centre": np.asarray(self.view.hand_point, float), "end_effector": end_effector_offset()}
         self.shoulder = self._joint_origin(self.arm[0])
         self.reach = self._reach()
 
@@ -59,21 +97,34 @@ class Kinematics:
                               physicsClientId=self.view.client)
         return np.asarray(info[4])
 
-    def hand(self, q_rad) -> np.ndarray:
+    def point(self, q_rad, local) -> np.ndarray:
+        """World position of ``local`` (hand link frame, m) with the arm at ``q_rad``."""
         for idx, q in zip(self.arm, q_rad):
             p.resetJointState(self.view.robot.id, idx, float(q), physicsClientId=self.view.client)
-        return self.view.hand_position()
+        pos, rot = self.view.robot.link_pose(self.view.robot.hand)
+        return pos + rot @ np.asarray(local, float)
+
+    def hand(self, q_rad) -> np.ndarray:
+        """World position of the hand centre (the tracked point's true place)."""
+        return self.point(q_rad, self.locals["hand_centre"])
+
+    def end_effector(self, q_rad) -> np.ndarray:
+        return self.point(q_rad, self.locals["end_effector"])
 
     def _reach(self) -> float:
         """Farthest the hand centre gets from the shoulder over a grid of the joint box."""
         grid = [np.linspace(lo, hi, 5) for lo, hi in self.limits]
         return max(float(np.linalg.norm(self.hand(q) - self.shoulder)) for q in itertools.product(*grid))
 
-    def solve(self, target: np.ndarray, q0_deg, iterations: int, damping: float, eps: float = 1e-4):
-        """Joint angles (deg) that place the hand centre at ``target`` (m), and the residual (m)."""
+    def solve(self, target: np.ndarray, q0_deg, iterations: int, damping: float, eps: float = 1e-4,
+              point: str = "hand_centre"):
+        """Joint angles (deg) that place ``point`` (end_effector | hand_centre) at ``target``
+        (m), and the residual (m)."""
+        local = self.locals[point]
+        fk = lambda q: self.point(q, local)  # noqa: E731
         lo, hi = self.limits[:, 0], self.limits[:, 1]
         q = np.clip(np.radians(np.asarray(q0_deg, dtype=float)), lo, hi)
-        x = self.hand(q)
+        x = fk(q)
         for _ in range(iterations):
             err = target - x
             if np.linalg.norm(err) < 1e-4:
@@ -82,10 +133,10 @@ class Kinematics:
             for j in range(len(q)):
                 dq = np.zeros(len(q))
                 dq[j] = eps
-                jac[:, j] = (self.hand(q + dq) - x) / eps
+                jac[:, j] = (fk(q + dq) - x) / eps
             step = jac.T @ np.linalg.solve(jac @ jac.T + damping ** 2 * np.eye(3), err)
             q = np.clip(q + step, lo, hi)
-            x = self.hand(q)
+            x = fk(q)
         return np.degrees(q), float(np.linalg.norm(target - x))
 
     def close(self) -> None:
@@ -94,13 +145,19 @@ class Kinematics:
 
 class CartesianController:
     """Each sample: target px -> 3D point -> IK -> joint velocities that reach it by the
-    sample's end (recomputed at every control update from the measured joints)."""
+    sample's end (recomputed at every control update from the measured joints).
 
-    name = "cartesian"
+    ``point``: the point of the hand placed at the triangulated target (``POINTS``; default
+    the configured ``cfg.cartesian_point``); ``name``: the controller's name in the outputs."""
 
-    def __init__(self, kin: Kinematics, eyes: dict, cfg, sample_period: float, dt_control: float):
+    def __init__(self, kin: Kinematics, eyes: dict, cfg, sample_period: float, dt_control: float,
+                 point: str | None = None, name: str = "cartesian"):
         self.kin, self.eyes, self.cfg = kin, eyes, cfg
         self.period, self.dt = sample_period, dt_control
+        self.point = cfg.cartesian_point if point is None else point
+        if self.point not in POINTS:
+            raise ValueError(f"cartesian point '{self.point}': expected one of {list(POINTS)}")
+        self.name = name
 
     def reach(self, v_target: np.ndarray) -> str | None:
         return self.check(v_target)[0]
@@ -121,7 +178,8 @@ class CartesianController:
         reason, info = self.check(v_target)
         if reason:
             return None, reason, info
-        q_goal, residual = self.kin.solve(info["point"], obs.q, self.cfg.ik_iterations, self.cfg.ik_damping)
+        q_goal, residual = self.kin.solve(info["point"], obs.q, self.cfg.ik_iterations, self.cfg.ik_damping,
+                                          point=self.point)
         info.update(q_goal=q_goal, residual=residual)
         if residual > self.cfg.ik_tolerance:
             return None, "ik_residual", info

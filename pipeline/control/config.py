@@ -9,6 +9,7 @@ from pipeline.params import from_dict, require
 SECTION = "imitate"
 COMMANDS = ("u_prev", "u_t", "ramp")
 PIANO_STARTS = ("nearest", "babbling_start")
+CARTESIAN_POINTS = ("end_effector", "hand_centre")
 
 
 @dataclass(frozen=True)
@@ -20,8 +21,15 @@ class ImitateConfig:
     # u_prev: the command that moved the arm from t-1 to t in the training pairs;
     # u_t: the command at arrival; ramp: from u_prev towards u_t over the sample, at control_rate
     command: str = "u_prev"
+    # the model's command times this gain before it is sent; 1.0 is the paper's loop (the model's
+    # command as it comes). A diagnosis knob: the loop's undershoot measured with it (docs/imitation.md)
+    command_gain: float = 1.0
     compare_commands: bool = True  # also run the model with the other commands on the babbling targets
     piano_start: str = "nearest"  # q of the training frame whose v is nearest the target's first v, or babbling_start
+    # the Cartesian baseline's placed point: end_effector (iKin's palm frame r_hand_dh_frame, the
+    # paper's baseline) or hand_centre (the tracked point's true place: an oracle); the other one
+    # runs beside as cartesian_<point>, a reference (docs/imitation.md)
+    cartesian_point: str = "end_effector"
     ik_iterations: int = 60  # damped least squares iterations per target
     ik_damping: float = 0.02  # m, DLS damping
     ik_tolerance: float = 0.06  # m: a larger IK residual is an unreachable target (cartesian: skipped)
@@ -36,7 +44,11 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
     require(cfg.segments >= 1, f"{SECTION}.segments", "expected an integer >= 1", source)
     require(cfg.segment_steps >= 2, f"{SECTION}.segment_steps", "expected an integer >= 2", source)
     require(cfg.command in COMMANDS, f"{SECTION}.command", f"expected one of {list(COMMANDS)}", source)
+    require(cfg.command_gain > 0, f"{SECTION}.command_gain", "expected a number > 0 (1.0: the model's command as it is)",
+            source)
     require(cfg.piano_start in PIANO_STARTS, f"{SECTION}.piano_start", f"expected one of {list(PIANO_STARTS)}", source)
+    require(cfg.cartesian_point in CARTESIAN_POINTS, f"{SECTION}.cartesian_point",
+            f"expected one of {list(CARTESIAN_POINTS)}", source)
     require(cfg.ik_iterations >= 1, f"{SECTION}.ik_iterations", "expected an integer >= 1", source)
     require(cfg.ik_damping > 0, f"{SECTION}.ik_damping", "expected a number > 0", source)
     require(cfg.ik_tolerance > 0, f"{SECTION}.ik_tolerance", "expected a number > 0 (m)", source)

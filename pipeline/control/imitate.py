@@ -22,7 +22,7 @@ from tqdm import tqdm
 from pipeline import layout, params as P
 from pipeline.capture import config as babble_config
 from pipeline.control import scoring, targets as T
-from pipeline.control.cartesian import CartesianController, Kinematics
+from pipeline.control.cartesian import POINTS, CartesianController, Kinematics
 from pipeline.control.config import COMMANDS, from_params
 from pipeline.control.loop import ModelController, check_case, run_target
 from pipeline.control.plant import Plant
@@ -127,23 +127,29 @@ def run(args) -> int:
     plant = Plant(babble, track)
     kin = Kinematics(scene_config(babble), plant.limits)
     log.info("arm reach from the shoulder %.3f m (+ margin %.3f m)", kin.reach, cfg.reach_margin)
-    ctrl = lambda command: ModelController(net, norm, case.mask, command, plant.controls)  # noqa: E731
-    cart = CartesianController(kin, plant.eyes, cfg, 1.0 / babble.sample_rate, plant.dt_control)
+    ctrl = lambda command: ModelController(net, norm, case.mask, command, plant.controls, cfg.command_gain)  # noqa: E731
+    period = 1.0 / babble.sample_rate
+    cart = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control)  # the paper's baseline: cfg.cartesian_point
+    ref_point = next(pt for pt in POINTS if pt != cfg.cartesian_point)
+    reference = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control, point=ref_point,
+                                    name=f"cartesian_{ref_point}")  # beside it, a reference
+    controllers = [("model", lambda: ctrl(cfg.command)), ("cartesian", lambda: cart), (reference.name, lambda: reference)]
     others = [c for c in COMMANDS if c != cfg.command] if cfg.compare_commands else []
-    n_steps = sum(len(t.v) - 1 for t in babbling) * (2 + len(others)) + (2 * (len(piano.v) - 1) if piano else 0)
+    per_target = len(controllers)
+    n_steps = sum(len(t.v) - 1 for t in babbling) * (per_target + len(others)) + (per_target * (len(piano.v) - 1) if piano else 0)
 
-    results: dict[str, dict[str, list]] = {"babbling": {"model": [], "cartesian": []}, "piano_human": {"model": [], "cartesian": []}}
+    results: dict[str, dict[str, list]] = {t: {name: [] for name, _ in controllers} for t in ("babbling", "piano_human")}
     command_runs: dict[str, list] = {c: [] for c in others}
     try:
         with tqdm(total=n_steps, unit="step", desc="imitate") as bar:
             for tgt in babbling:
-                results["babbling"]["model"].append(run_target(plant, ctrl(cfg.command), tgt, cfg, bar.update, cart.reach))
-                results["babbling"]["cartesian"].append(run_target(plant, cart, tgt, cfg, bar.update, cart.reach))
+                for name, make in controllers:
+                    results["babbling"][name].append(run_target(plant, make(), tgt, cfg, bar.update, cart.reach))
                 for c in others:
                     command_runs[c].append(run_target(plant, ctrl(c), tgt, cfg, bar.update, cart.reach))
             if piano is not None:
-                results["piano_human"]["model"].append(run_target(plant, ctrl(cfg.command), piano, cfg, bar.update, cart.reach))
-                results["piano_human"]["cartesian"].append(run_target(plant, cart, piano, cfg, bar.update, cart.reach))
+                for name, make in controllers:
+                    results["piano_human"][name].append(run_target(plant, make(), piano, cfg, bar.update, cart.reach))
     finally:
         kin.close()
         plant.close()
@@ -154,7 +160,14 @@ def run(args) -> int:
                          "sources": {b: s for b, s in [("q_prev", "own q (encoders)"), ("v_prev", "own v (tracked)"),
                                                         ("v_t", "the target")] if b in case.present}},
                "rates": {"sample_hz": babble.sample_rate, "control_hz": babble.control_rate},
-               "reach_m": kin.reach, "targets": {}}
+               "reach_m": kin.reach,
+               "cartesian": {"cartesian": cfg.cartesian_point, reference.name: ref_point,
+                             "end_effector_frame": "r_hand_dh_frame (iKin's palm frame), merged into r_hand",
+                             "end_effector_offset_m": [round(float(x), 6) for x in kin.locals["end_effector"]],
+                             "hand_centre_offset_m": [round(float(x), 6) for x in kin.locals["hand_centre"]],
+                             "note": "cartesian is the paper's baseline; cartesian_hand_centre places the tracked "
+                                     "point's true place (the hand mesh centroid): an oracle, a reference only"},
+               "targets": {}}
     for name, by in results.items():
         if name == "piano_human" and piano is None:
             metrics["targets"][name] = {"status": "not run", "reason": piano_missing}
@@ -202,8 +215,10 @@ def run(args) -> int:
     write_table(out / "notes.parquet", notes, {**meta, "kind": "imitation_notes"})
     write_json(args.metrics, metrics)
     b = metrics["targets"]["babbling"]
-    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian MSE%% %.3f (%.1f px); paper 0.48 / 1.07",
-             b["model"]["mse_percent"] or np.nan, b["model"]["px_mean"] or np.nan,
-             b["cartesian"]["mse_percent"] or np.nan, b["cartesian"]["px_mean"] or np.nan)
+    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian (%s) MSE%% %.3f (%.1f px); paper 0.48 / 1.07; "
+             "%s MSE%% %.3f (%.1f px)",
+             b["model"]["mse_percent"] or np.nan, b["model"]["px_mean"] or np.nan, cfg.cartesian_point,
+             b["cartesian"]["mse_percent"] or np.nan, b["cartesian"]["px_mean"] or np.nan,
+             reference.name, b[reference.name]["mse_percent"] or np.nan, b[reference.name]["px_mean"] or np.nan)
     log.info("wrote %s, %s in %.1f s", args.metrics, out, metrics["runtime_s"])
     return 0

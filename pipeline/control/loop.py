@@ -39,12 +39,13 @@ def check_case(present, source: str = "params.yaml") -> None:
 class ModelController:
     name = "model"
 
-    def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int):
+    def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0):
         self.net = net  # frozen: N x 28 tensor -> (mean, log_var)
         self.norm = norm
         self.mask = np.asarray(mask, bool)
         self.command = command
         self.controls = controls
+        self.gain = float(gain)  # 1.0: the model's command as it is (imitate.command_gain)
         self.last_input: np.ndarray | None = None
 
     def input_row(self, q_prev, v_prev, v_target) -> np.ndarray:
@@ -69,7 +70,7 @@ class ModelController:
 
     def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):
         u = self.commands(obs.q, v_prev, v_target)
-        a, b, n = u["u_prev"], u["u_t"], self.controls
+        a, b, n = self.gain * u["u_prev"], self.gain * u["u_t"], self.controls
         if self.command == "u_prev":
             return (lambda c, q: a), None, u
         if self.command == "u_t":

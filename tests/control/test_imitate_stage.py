@@ -64,7 +64,7 @@ def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
     m = json.loads((d / "out" / "imitation.json").read_text())
     assert m["seed"] == 0 and m["params"]["segment_steps"] == 5 and m["paper"]["babbling"]["model"] == 0.48
     for target in ("babbling", "piano_human"):
-        for controller in ("model", "cartesian"):
+        for controller in ("model", "cartesian", "cartesian_hand_centre"):
             s = m["targets"][target][controller]
             assert {"mse_percent", "px_mean", "px_rmse", "steps", "skipped"} <= set(s)
     assert set(m["targets"]["babbling"]["model"]["segments"]) == {"babbling_0", "babbling_1"}
@@ -77,7 +77,8 @@ def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
     cols = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
             *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
     assert list(traj.columns) == cols
-    assert set(traj["controller"]) == {"model", "cartesian"}
+    assert set(traj["controller"]) == {"model", "cartesian", "cartesian_hand_centre"}
+    assert m["cartesian"]["cartesian"] == "end_effector" and m["cartesian"]["cartesian_hand_centre"] == "hand_centre"
     assert set(traj["target"]) == {"babbling_0", "babbling_1", "piano_human"}
     assert len(traj[(traj.target == "babbling_0") & (traj.controller == "model")]) == 5
     assert (traj["status"].isin(["ok", "lost"]) | traj["status"].str.startswith("skipped:")).all()
@@ -102,6 +103,10 @@ def test_bad_params_and_inputs_are_errors_naming_them(inputs, tmp_path, capsys):
     (tmp_path / "p.yaml").write_text(yaml.safe_dump(prm))
     assert main(_args(d, **{"--params": tmp_path / "p.yaml"})) == 2
     assert "imitate.command" in capsys.readouterr().err
+    prm["imitate"].update(command="u_prev", cartesian_point="wrist")
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(prm))
+    assert main(_args(d, **{"--params": tmp_path / "p.yaml"})) == 2
+    assert "imitate.cartesian_point" in capsys.readouterr().err
     observed_table(tmp_path / "fast.parquet", np.full((4, 4), 100.0), [], fps=30.0)
     assert main(_args(d, **{"--others": tmp_path / "fast.parquet"})) == 2
     assert "fast.parquet" in capsys.readouterr().err

@@ -9,10 +9,10 @@ import pytest
 
 from pipeline import layout
 from pipeline.capture.record import scene_config
-from pipeline.control.cartesian import CartesianController, Kinematics, reproject, triangulate
+from pipeline.control.cartesian import CartesianController, Kinematics, end_effector_offset, reproject, triangulate
 from pipeline.control.loop import ModelController, check_case, run_target
 from pipeline.control.targets import Target
-from pipeline.errors import ParamError
+from pipeline.errors import DataError, ParamError
 
 START = np.array([-35.0, 35.0, 0.0, 50.0])
 GOAL = START + np.array([-6.0, 4.0, 6.0, 10.0])
@@ -68,8 +68,41 @@ def test_the_model_moves_the_hand_towards_a_held_target(plant, workspace_model, 
     assert dist[0] < d0 and dist[-1] < 0.25 * d0, (d0, dist)
 
 
-def test_the_cartesian_baseline_reaches_a_reachable_target(plant, goal_v, imitate_cfg, kin):
+def test_the_end_effector_baseline_places_the_end_effector_frame_at_a_reachable_target(plant, goal_v, imitate_cfg, kin):
+    """The paper's baseline (the default point): iKin's palm frame goes to the triangulated target,
+    and so the hand centre, 1.8 cm away in the hand, does not: the tracked blob is not the palm frame."""
+    assert imitate_cfg.cartesian_point == "end_effector"
     cart = CartesianController(kin, plant.eyes, imitate_cfg, 1 / plant.babble.sample_rate, plant.dt_control)
+    assert cart.point == "end_effector" and cart.name == "cartesian"
+    run = run_target(plant, cart, constant_target(goal_v, 4), imitate_cfg, reach=cart.reach)
+    assert [r["status"] for r in run.rows] == ["ok"] * 4
+    q = np.radians(run.rows[-1]["q"])
+    point = triangulate(plant.eyes, goal_v)
+    assert np.linalg.norm(kin.end_effector(q) - point) < 0.01
+    assert np.linalg.norm(kin.hand(q) - point) > 0.01  # the other point of the hand is elsewhere
+    # the end-effector as the physics scene has it (its r_hand link pose + the URDF offset)
+    pos, rot = plant.scene.robot.link_pose(plant.scene.robot.hand)
+    assert np.linalg.norm(pos + rot @ end_effector_offset() - point) < 0.01
+    assert px_distance(run.rows[-1]["v"], goal_v) < px_distance(plant.place(START).v, goal_v)
+
+
+def test_the_end_effector_offset_is_composed_from_the_urdf_fixed_joints(tmp_path):
+    real = end_effector_offset()
+    assert np.allclose(real, [-0.05765429784284365, -0.005556799999999987, 0.013693832308330513])  # icub-models
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text("""<robot name="t"><link name="hand"/><link name="mid"/><link name="tip"/>
+      <joint name="a" type="fixed"><parent link="hand"/><child link="mid"/>
+        <origin xyz="0.1 0 0" rpy="0 0 1.5707963267948966"/></joint>
+      <joint name="b" type="fixed"><parent link="mid"/><child link="tip"/><origin xyz="0.2 0 0.05"/></joint>
+    </robot>""")
+    assert np.allclose(end_effector_offset(urdf, "tip", "hand"), [0.1, 0.2, 0.05])  # b's x turned 90 deg about z
+    with pytest.raises(DataError, match="chain.urdf"):
+        end_effector_offset(urdf, "absent_frame", "hand")
+
+
+def test_the_hand_centre_reference_places_the_hand_centre(plant, goal_v, imitate_cfg, kin):
+    cart = CartesianController(kin, plant.eyes, imitate_cfg, 1 / plant.babble.sample_rate, plant.dt_control,
+                               point="hand_centre", name="cartesian_hand_centre")
     run = run_target(plant, cart, constant_target(goal_v, 4), imitate_cfg, reach=cart.reach)
     assert [r["status"] for r in run.rows] == ["ok"] * 4
     # the hand centre gets to the triangulated target (the joints need not be GOAL's: 4 joints, a 3D point) ...
@@ -169,3 +202,17 @@ def test_every_command_choice_runs_and_is_saturated(plant, small_model, goal_v, 
     profile, _, _ = ctrl.plan(plant.observe(), goal_v, goal_v)
     expect_first = b if command == "u_t" else a
     assert np.allclose(profile(0, None), expect_first)
+
+
+@pytest.mark.parametrize("command", ["u_prev", "u_t", "ramp"])
+def test_the_command_gain_scales_the_models_command(plant, small_model, command):
+    _, net, norm, _ = small_model
+    mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
+    obs = plant.place(START)
+    target = obs.v + np.array([5.0, -5.0, 5.0, -5.0])
+    one, _, u = ModelController(net, norm, mask, command, plant.controls).plan(obs, target, obs.v)
+    two, _, u2 = ModelController(net, norm, mask, command, plant.controls, gain=2.0).plan(obs, target, obs.v)
+    assert np.allclose(u["u_prev"], u2["u_prev"])  # the model's output is the same ...
+    assert np.any(np.abs(one(0, obs.q)) > 0.1)
+    for c in (0, 5, 9):
+        assert np.allclose(two(c, obs.q), 2.0 * one(c, obs.q))  # ... the command sent is scaled
