@@ -85,6 +85,8 @@ def score(runs, half_range) -> dict:
     out["stopped"] = {run.target: run.stopped for run in runs if run.stopped}
     out["steps_run"] = len(rows)
     out["clipped_controls"] = int(sum(run.clipped for run in runs))
+    speed = int(sum(run.clipped_speed for run in runs))
+    out["clipped_by"] = {"speed_limit": speed, "joint_box": out["clipped_controls"] - speed}  # updates
     return out
 
 

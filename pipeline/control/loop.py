@@ -86,6 +86,7 @@ class Run:
     notes: list = field(default_factory=list)  # (time, note, velocity) note-ons
     stopped: str | None = None  # why the run stopped early, if it did
     clipped: int = 0  # control updates saturated
+    clipped_speed: int = 0  # ... of which by the speed limit (the rest by the joint box)
 
 
 def hold(c, q):
@@ -142,4 +143,5 @@ def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None)
             out.stopped = f"{in_a_row} target steps skipped in a row (last: {reason}) at step {k}"
             break
     out.clipped = plant.clipped
+    out.clipped_speed = plant.clipped_speed
     return out

@@ -57,6 +57,7 @@ class Plant:
         self.trackers: dict[str, HandTracker] = {}
         self.t0 = 0.0
         self.clipped = 0  # control updates whose command was saturated, this run
+        self.clipped_speed = 0  # ... of which a joint asked more than the speed limit (the rest: the joint box)
 
     # -- a run -----------------------------------------------------------------------------
     def place(self, q_deg) -> Observation:
@@ -71,6 +72,7 @@ class Plant:
         self.trackers = {eye: HandTracker(self.track) for eye in EYES}
         self.t0 = s.time
         self.clipped = 0
+        self.clipped_speed = 0
         return self.observe()
 
     def observe(self) -> Observation:
@@ -97,10 +99,11 @@ class Plant:
         first, midi = None, []
         for c in range(self.controls):
             q_now = s.arm_state()[0]
-            u, clipped = clip_to_limits(np.asarray(profile(c, q_now), dtype=float), q_now, self.limits,
-                                        self.dt_control, self.speed_limit)
+            asked = np.asarray(profile(c, q_now), dtype=float)
+            u, clipped = clip_to_limits(asked, q_now, self.limits, self.dt_control, self.speed_limit)
             u = np.clip(u, -self.speed_limit, self.speed_limit)
             self.clipped += bool(np.any(clipped))
+            self.clipped_speed += bool(np.any(np.abs(asked) > self.speed_limit))
             if first is None:
                 first = u
             s.set_arm_velocity(u)

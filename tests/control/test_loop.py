@@ -166,6 +166,17 @@ def test_commands_saturate_at_the_speed_and_joint_limits(plant):
     assert np.all(q >= lo - 1.0) and np.all(q <= hi + 1.0)
 
 
+def test_saturated_updates_are_counted_by_their_cause(plant):
+    plant.place(START)
+    plant.act(lambda c, q: np.full(4, 5.0))  # slow, inside the box: nothing clipped
+    assert plant.clipped == 0 and plant.clipped_speed == 0
+    plant.act(lambda c, q: np.full(4, 100.0))  # above the 60 deg/s limit: every update
+    assert plant.clipped == plant.controls and plant.clipped_speed == plant.controls
+    plant.place(plant.limits[:, 1] - 0.2)
+    plant.act(lambda c, q: np.full(4, 20.0))  # slow but into the box's wall: the box only
+    assert plant.clipped == plant.controls and plant.clipped_speed == 0
+
+
 def test_the_model_sees_only_q_prev_v_t_and_v_prev(plant, small_model):
     _, net, norm, _ = small_model
     mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
