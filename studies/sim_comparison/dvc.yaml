@@ -1,0 +1,155 @@
+# The paper's comparison (Section 4.6, Table 4) on the simulated data, ten seeds per model:
+# the models of studies/icub2019/comparison (their params files are the recipes) and the
+# pipeline's MVAE (../../params.yaml), trained and scored on the pipeline's own dataset and split
+# (../../params.yaml: dataset; frames from the pipeline's `track` stage). Two training tables:
+# `complete` (the complete case only: vae, droniou, ffnets, ffnets_mean) and `augmented` (the
+# four cases of Table 1). The schedule (seeds, epochs) is params.yaml: comparison.
+# The main pipeline (../../dvc.yaml) runs the same stages with its own cheap schedule.
+# Run: ./run.sh (dvc repro, with the total wall time printed).
+vars:
+  - models:
+      mvae: {data: augmented}
+      vae: {data: complete}
+      vae_aug: {data: augmented}
+      droniou: {data: complete}
+      droniou_aug: {data: augmented}
+      ffnets: {data: complete}
+      ffnets_mean: {data: complete}
+      poe: {data: augmented}
+      mopoe: {data: augmented}
+
+stages:
+  params:
+    cmd: >-
+      python -m pipeline.comparison.recipe --params ../../params.yaml --comparison params.yaml --out-dir runs/params
+      --recipe mvae=../../params.yaml
+      --recipe vae=../icub2019/comparison/vae.yaml
+      --recipe vae_aug=../icub2019/comparison/vae_aug.yaml
+      --recipe droniou=../icub2019/comparison/droniou.yaml
+      --recipe droniou_aug=../icub2019/comparison/droniou_aug.yaml
+      --recipe ffnets=../icub2019/comparison/ffnets.yaml
+      --recipe ffnets_mean=../icub2019/comparison/ffnets_mean.yaml
+      --recipe poe=../icub2019/comparison/poe.yaml
+      --recipe mopoe=../icub2019/comparison/mopoe.yaml
+      --dataset complete=complete
+      --dataset augmented=complete,previous_only,imitation,vision_only
+    deps:
+      - ../icub2019/comparison/vae.yaml
+      - ../icub2019/comparison/vae_aug.yaml
+      - ../icub2019/comparison/droniou.yaml
+      - ../icub2019/comparison/droniou_aug.yaml
+      - ../icub2019/comparison/ffnets.yaml
+      - ../icub2019/comparison/ffnets_mean.yaml
+      - ../icub2019/comparison/poe.yaml
+      - ../icub2019/comparison/mopoe.yaml
+      - ../../pipeline/comparison
+    params:
+      - comparison
+      - ../../params.yaml:
+          - dataset
+          - cases
+          - model
+          - train
+          - evaluate
+    outs:
+      - runs/params/mvae.yaml:
+          cache: false
+      - runs/params/vae.yaml:
+          cache: false
+      - runs/params/vae_aug.yaml:
+          cache: false
+      - runs/params/droniou.yaml:
+          cache: false
+      - runs/params/droniou_aug.yaml:
+          cache: false
+      - runs/params/ffnets.yaml:
+          cache: false
+      - runs/params/ffnets_mean.yaml:
+          cache: false
+      - runs/params/poe.yaml:
+          cache: false
+      - runs/params/mopoe.yaml:
+          cache: false
+      - runs/params/complete.yaml:
+          cache: false
+      - runs/params/augmented.yaml:
+          cache: false
+  dataset:
+    foreach: [complete, augmented]
+    do:
+      cmd: python -m pipeline dataset --params runs/params/${item}.yaml --frames ../../data/processed/frames.parquet --out-dir runs/data/${item}
+      deps:
+        - runs/params/${item}.yaml
+        - ../../data/processed/frames.parquet
+        - ../../pipeline/dataset
+      outs:
+        - runs/data/${item}/train.parquet
+        - runs/data/${item}/test.parquet
+        - runs/data/${item}/normalisation.json
+  train:
+    foreach: ${models}
+    do:
+      cmd: >-
+        python -m pipeline train --params runs/params/${key}.yaml --train runs/data/${item.data}/train.parquet
+        --test runs/data/${item.data}/test.parquet --out-dir runs/${key}/models --live-dir runs/${key}/dvclive
+      deps:
+        - runs/params/${key}.yaml
+        - runs/data/${item.data}/train.parquet
+        - runs/data/${item.data}/test.parquet
+        - ../../pipeline/models
+        - ../../pipeline/training
+      outs:
+        - runs/${key}/models
+        - runs/${key}/dvclive:
+            cache: false
+  evaluate:
+    foreach: ${models}
+    do:
+      cmd: >-
+        python -m pipeline evaluate --params runs/params/${key}.yaml --test runs/data/${item.data}/test.parquet
+        --normalisation runs/data/${item.data}/normalisation.json --models runs/${key}/models
+        --metrics runs/${key}/reports/metrics.json --table runs/${key}/reports/table.md
+      deps:
+        - runs/params/${key}.yaml
+        - runs/data/${item.data}/test.parquet
+        - runs/data/${item.data}/normalisation.json
+        - runs/${key}/models
+        - ../../pipeline/evaluation
+      metrics:
+        - runs/${key}/reports/metrics.json:
+            cache: false
+      outs:
+        - runs/${key}/reports/table.md:
+            cache: false
+  compare:
+    cmd: >-
+      python -m pipeline compare --title "Comparison on the simulated data (paper's numbers: real iCub)"
+      --model mvae=runs/mvae/reports/metrics.json
+      --model vae=runs/vae/reports/metrics.json
+      --model vae_aug=runs/vae_aug/reports/metrics.json
+      --model droniou=runs/droniou/reports/metrics.json
+      --model droniou_aug=runs/droniou_aug/reports/metrics.json
+      --model ffnets=runs/ffnets/reports/metrics.json
+      --model ffnets_mean=runs/ffnets_mean/reports/metrics.json
+      --model poe=runs/poe/reports/metrics.json
+      --model mopoe=runs/mopoe/reports/metrics.json
+      --out reports/comparison.md --json reports/comparison.json --chart reports/comparison.svg
+    deps:
+      - runs/mvae/reports/metrics.json
+      - runs/vae/reports/metrics.json
+      - runs/vae_aug/reports/metrics.json
+      - runs/droniou/reports/metrics.json
+      - runs/droniou_aug/reports/metrics.json
+      - runs/ffnets/reports/metrics.json
+      - runs/ffnets_mean/reports/metrics.json
+      - runs/poe/reports/metrics.json
+      - runs/mopoe/reports/metrics.json
+      - ../../pipeline/evaluation/compare.py
+    metrics:
+      - reports/comparison.json:
+          cache: false
+    outs:
+      - reports/comparison.md:
+          cache: false
+      - reports/comparison.svg:
+          cache: false
