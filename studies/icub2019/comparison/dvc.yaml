@@ -1,68 +1,81 @@
 # The paper's comparison (Section 4.6, Table 4) on the authors' real iCub data: every model of
 # the comparison, ten seeds each, on the MVAE study's split (../params.yaml). One params file
-# per model (<model>.yaml); each model gets its own prepared data, since the training cases
-# differ (complete only, or the four cases of Table 1). The MVAE itself is the study's own
+# per model (<model>.yaml); two prepared tables, since the training cases differ (complete
+# only, or the four cases of Table 1). The MVAE itself is the study's own
 # train / evaluate stages (../dvc.yaml), read here through its metrics.
 # Run: ./run.sh (dvc repro, with the total wall time printed).
 vars:
-  - models: [vae, vae_aug, droniou, droniou_aug, ffnets, ffnets_mean, poe, mopoe]
+  # model -> its training table: the complete case only, or the four cases of Table 1
+  - models:
+      vae: {data: complete}
+      vae_aug: {data: augmented}
+      droniou: {data: complete}
+      droniou_aug: {data: augmented}
+      ffnets: {data: complete}
+      ffnets_mean: {data: complete}
+      poe: {data: augmented}
+      mopoe: {data: augmented}
 
 stages:
   prepare:
-    foreach: ${models}
+    # one table per set of training cases, from the params file of one of its models: every
+    # model of a set has the same data: and cases: (tests/comparison/test_recipe.py checks it)
+    foreach:
+      complete: {params: vae.yaml}
+      augmented: {params: vae_aug.yaml}
     do:
-      cmd: python -m pipeline prepare --params ${item}.yaml --out-dir runs/${item}/data
+      cmd: python -m pipeline prepare --params ${item.params} --out-dir runs/data/${key}
       deps:
         - ../../../../shared/data/zambelli2019/final_database_train.mat
         - ../../../pipeline/dataset
       params:
-        - ${item}.yaml:
+        - ${item.params}:
             - data
             - cases
       outs:
-        - runs/${item}/data/train.parquet
-        - runs/${item}/data/test.parquet
-        - runs/${item}/data/prepare.json:
+        - runs/data/${key}/train.parquet
+        - runs/data/${key}/test.parquet
+        - runs/data/${key}/prepare.json:
             cache: false
   train:
     foreach: ${models}
     do:
       cmd: >-
-        python -m pipeline train --params ${item}.yaml --train runs/${item}/data/train.parquet
-        --test runs/${item}/data/test.parquet --out-dir runs/${item}/models --live-dir runs/${item}/dvclive
+        python -m pipeline train --params ${key}.yaml --train runs/data/${item.data}/train.parquet
+        --test runs/data/${item.data}/test.parquet --out-dir runs/${key}/models --live-dir runs/${key}/dvclive
       deps:
-        - runs/${item}/data/train.parquet
-        - runs/${item}/data/test.parquet
+        - runs/data/${item.data}/train.parquet
+        - runs/data/${item.data}/test.parquet
         - ../../../pipeline/models
         - ../../../pipeline/training
       params:
-        - ${item}.yaml:
+        - ${key}.yaml:
             - model
             - train
             - cases
       outs:
-        - runs/${item}/models
-        - runs/${item}/dvclive:
+        - runs/${key}/models
+        - runs/${key}/dvclive:
             cache: false
   evaluate:
     foreach: ${models}
     do:
       cmd: >-
-        python -m pipeline evaluate --params ${item}.yaml --test runs/${item}/data/test.parquet
-        --models runs/${item}/models --metrics runs/${item}/reports/metrics.json --table runs/${item}/reports/table.md
+        python -m pipeline evaluate --params ${key}.yaml --test runs/data/${item.data}/test.parquet
+        --models runs/${key}/models --metrics runs/${key}/reports/metrics.json --table runs/${key}/reports/table.md
       deps:
-        - runs/${item}/data/test.parquet
-        - runs/${item}/models
+        - runs/data/${item.data}/test.parquet
+        - runs/${key}/models
         - ../../../pipeline/evaluation
       params:
-        - ${item}.yaml:
+        - ${key}.yaml:
             - evaluate
             - cases
       metrics:
-        - runs/${item}/reports/metrics.json:
+        - runs/${key}/reports/metrics.json:
             cache: false
       outs:
-        - runs/${item}/reports/table.md:
+        - runs/${key}/reports/table.md:
             cache: false
   compare:
     cmd: >-

@@ -29,7 +29,7 @@ model:
 train:
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
   jobs: 2
-  epochs: 800   # 800 x 1476 rows: the same samples seen as 200 epochs of the four cases
+  epochs: 400   # 400 x 1476 rows: half the samples of 200 four-case epochs; converged by then (docs/comparison.md)
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
@@ -41,7 +41,7 @@ train:
   kl:
     schedule: constant
     start: 0.0
-  eval_every: 100
+  eval_every: 400   # held-out scores in dvclive at the end only
 
 evaluate:
   window: [100, 1100]

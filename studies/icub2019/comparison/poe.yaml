@@ -28,7 +28,7 @@ model:
 train:
   seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
   jobs: 2
-  epochs: 200   # 200 x 5904 rows: the same samples seen as 800 epochs of the complete part alone
+  epochs: 200   # 200 x 5904 rows = 1.18 M samples (a fifth of the MVAE's); fewer epochs score worse (docs/comparison.md)
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
@@ -40,7 +40,7 @@ train:
   kl:
     schedule: constant
     start: 0.0
-  eval_every: 100
+  eval_every: 200   # held-out scores in dvclive at the end only
 
 evaluate:
   window: [100, 1100]
