@@ -151,3 +151,13 @@ observe:
     min_frequency: 0.02  # Hz
     max_frequency: 0.10  # Hz
     turn_deg: [30.0, 20.0, 35.0]    # yaw, pitch, roll excursions of the hand
+
+# --- comparison: the paper's Table 4 models on the simulated data (docs/comparison.md) -------
+# Each model's recipe is its params file of the real-data study (studies/icub2019/comparison);
+# this is the main pipeline's cheap schedule. The full study (ten seeds, the recipes' epochs):
+# studies/sim_comparison/run.sh (its own params.yaml: comparison).
+comparison:
+  seeds: [0, 1]          # the full study: 0-9
+  jobs: 2                # seeds trained at once
+  epochs_scale: 0.25     # x each recipe's epochs (the full study: 1)
+  eval_every: null       # held-out scores in dvclive at the last epoch only
