@@ -138,11 +138,16 @@ observe:
     hold: 0.8            # s at the bottom
     hover_height: 0.04   # m above the key tops between notes
     press_depth: 0.013   # m below the key top the fingertip aims for (key travel 0.010, sounds past 0.006)
-    jitter: 0.01         # m, per note: press point along the key, hover height
+    jitter: 0.01         # m, per note: hover height; press point along the key (half)
     lead_in: 3.0         # s
     lead_out: 3.0        # s
-    shoulder_position: [-0.80, 0.22, 0.40]  # m, world: the person's right shoulder
-    rest_position: [-0.38, 0.20, 0.12]      # m, world: the fingertip before and after
+    shoulder_position: [-0.70, 0.14, 0.34]  # m, world: the person's right shoulder
+    rest_position: [-0.36, 0.18, 0.10]      # m, world: the fingertip before and after
+    pitch_range_deg: [-10.0, 40.0]  # the hand's pitch allowed at a press (knuckles below horizontal)
+    yaw_range_deg: [-20.0, 20.0]    # the hand's turn about the vertical allowed (0: fingers towards the robot)
+    reference_press: 0.9 # share of key travel: the robot's press bottoms in --babbling = the hand-centre targets
+    key_margin: 0.012    # m: the fingertip stays this far inside the key's ends
+    reference_offset: [0.0, 0.0, 0.005]  # m, added to the robot's press points: the glove's tracked point then images as the robot hand's (docs/observation.md)
   free_motion:           # a gloved hand (simulation/assets/glove.urdf) moving in the air
     duration: 90.0       # s
     centre: [-0.43, 0.15, 0.17]     # m, world: the middle of the path

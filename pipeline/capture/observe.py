@@ -20,6 +20,7 @@ give the same bytes.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import logging
 import math
@@ -35,8 +36,9 @@ from pipeline.capture.config import BabbleConfig
 from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, ns, scene_config, versions,
                                      write_cameras, write_eye_transforms, write_ground_truth, write_keys,
                                      write_midi)
+from pipeline.capture.reading import iter_messages
 from pipeline.capture.render_worker import snapshot
-from pipeline.errors import ParamError
+from pipeline.errors import DataError, ParamError
 from pipeline.params import from_dict, load_yaml, require
 from pipeline.simulation import others, piano
 from pipeline.simulation.others import FreeMotionConfig, PianoHumanConfig
@@ -96,6 +98,17 @@ def from_params(raw: dict, source: str = "params.yaml") -> ObserveConfig:
     require(0 <= h.jitter <= 0.02, f"{k}.jitter", "expected a number in [0, 0.02] m", source)
     _vector(f"{k}.shoulder_position", h.shoulder_position, 3, source)
     _vector(f"{k}.rest_position", h.rest_position, 3, source)
+    for name, lo, hi in (("pitch_range_deg", -45, 80), ("yaw_range_deg", -90, 90)):
+        r = getattr(h, name)
+        _vector(f"{k}.{name}", r, 2, source)
+        require(lo <= r[0] <= r[1] <= hi, f"{k}.{name}", f"expected [low, high] with {lo} <= low <= high <= {hi} deg", source)
+    require(piano.ON_FRACTION <= h.reference_press <= 1.0, f"{k}.reference_press",
+            f"expected a share of the key travel in [{piano.ON_FRACTION:g}, 1] (a note sounds past {piano.ON_FRACTION:g})",
+            source)
+    require(0 <= h.key_margin <= 0.03, f"{k}.key_margin", "expected a number in [0, 0.03] m", source)
+    _vector(f"{k}.reference_offset", h.reference_offset, 3, source)
+    require(all(abs(v) <= 0.03 for v in h.reference_offset), f"{k}.reference_offset",
+            "expected [x, y, z] with each within 0.03 m (a correction to the robot's press points)", source)
 
     f, k = cfg.free_motion, f"{s}.free_motion"
     require(f.duration > 0, f"{k}.duration", "expected a number > 0 (s)", source)
@@ -110,16 +123,68 @@ def from_params(raw: dict, source: str = "params.yaml") -> ObserveConfig:
     return cfg
 
 
-def check_reach(cfg: ObserveConfig, babble: BabbleConfig, source: str = "params.yaml") -> None:
+MIN_REFERENCE_PRESSES = 5  # samples of the robot pressing a key to the bottom, at least, for a press point
+
+
+def robot_press_points(path, reference_press: float) -> dict:
+    """Where the robot's hand centre is at the bottom of its own presses of each key, from a
+    babbling recording: key index -> {"point": median /ground_truth/hand position_m (m) over
+    the samples where that key is down at least ``reference_press`` of its travel, "samples"}.
+    Keys pressed fewer than MIN_REFERENCE_PRESSES samples are left out."""
+    keys, hand = {}, {}
+    try:
+        for topic, t, msg in iter_messages(path, ["/piano/keys", "/ground_truth/hand"]):
+            if topic == "/piano/keys":
+                keys[t] = msg["depression_m"]
+            else:
+                hand[t] = msg["position_m"]
+    except FileNotFoundError:
+        raise DataError(path, "no such file (the babbling recording: the robot's own key presses)") from None
+    except (KeyError, TypeError) as exc:
+        raise DataError(path, f"a /piano/keys or /ground_truth/hand message lacks {exc}") from None
+    except Exception as exc:  # a damaged file
+        raise DataError(path, f"not a readable recording ({type(exc).__name__}: {exc})") from None
+    times = sorted(set(keys) & set(hand))
+    if not times:
+        raise DataError(path, "no sample with both /piano/keys and /ground_truth/hand (a babbling recording?)")
+    dep = np.array([keys[t] for t in times], dtype=float)
+    pos = np.array([hand[t] for t in times], dtype=float)
+    if dep.ndim != 2 or dep.shape[1] != piano.NUM_KEYS or pos.shape[1:] != (3,):
+        raise DataError(path, f"expected {piano.NUM_KEYS} key depressions and a 3-D hand position per sample",
+                        column="/piano/keys")
+    out = {}
+    for k in range(piano.NUM_KEYS):
+        down = dep[:, k] >= reference_press * piano.TRAVEL - 1e-9
+        if down.sum() >= MIN_REFERENCE_PRESSES:
+            out[k] = {"point": np.median(pos[down], axis=0), "samples": int(down.sum())}
+    return out
+
+
+def press_points_for(cfg: ObserveConfig, reference: dict, path, source: str = "params.yaml") -> dict:
+    """key -> hand-centre point for every key of the melody; a DataError naming the key the
+    robot never pressed (to the bottom) in its babbling."""
+    notes = piano.notes()
+    out = {}
+    for i, note in enumerate(cfg.piano_human.melody):
+        k = notes.index(note)
+        if k not in reference:
+            raise DataError(path, f"the robot never pressed key {k} (note {note}, {SECTION}.piano_human.melody[{i}] "
+                            f"in {source}) to {cfg.piano_human.reference_press:g} of its travel in "
+                            f"{MIN_REFERENCE_PRESSES}+ samples: no press point to demonstrate it at")
+        out[k] = np.asarray(reference[k]["point"], dtype=float)
+    return out
+
+
+def check_reach(cfg: ObserveConfig, babble: BabbleConfig, press_points: dict, source: str = "params.yaml") -> None:
     """Every point the piano player's wrist is sent to is within its arm's reach."""
     if "piano_human" not in cfg.agents:
         return
     h = cfg.piano_human
-    path, _ = others.piano_plan(h, babble.keyboard_position, np.random.default_rng(0))
+    path, _ = others.piano_plan(h, babble.keyboard_position, np.random.default_rng(0), press_points)
     tip = others.hand_geometry()["fingertip"][0]
     shoulder = np.asarray(h.shoulder_position)
     for point in path.points:
-        wrist = point[:3] - others.playing_rotation(yaw_deg=float(point[3])) @ tip
+        wrist = point[:3] - others.playing_rotation(float(point[4]), float(point[3])) @ tip
         d = float(np.linalg.norm(wrist - shoulder))
         require(0.15 <= d <= ARM_REACH - 0.02, f"{SECTION}.piano_human.shoulder_position",
                 f"the wrist would have to reach {d:.2f} m from the shoulder (the arm reaches 0.15-"
@@ -131,8 +196,26 @@ def load(path) -> tuple[ObserveConfig, BabbleConfig]:
     raw = load_yaml(path)
     babble = babble_config.load(path)
     cfg = from_params(raw, str(path))
-    check_reach(cfg, babble, str(path))
     return cfg, babble
+
+
+def load_reference(cfg: ObserveConfig, babble: BabbleConfig, babbling, source: str = "params.yaml") -> dict:
+    """The babbling recording's press points for the melody's keys (empty without piano_human);
+    checks the arm reaches every point of the plan."""
+    if "piano_human" not in cfg.agents:
+        return {}
+    reference = robot_press_points(babbling, cfg.piano_human.reference_press)
+    points = press_points_for(cfg, reference, babbling, source)
+    check_reach(cfg, babble, points, source)
+    return {"points": points, "reference": reference, "path": str(babbling), "sha256": _sha256(babbling)}
+
+
+def _sha256(path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
 # --- capture ----------------------------------------------------------------------------
@@ -146,6 +229,7 @@ class ObserveStats:
     robot_pixels: int = 0  # robot pixels over every image: 0 (its arm is out of view)
     notes_asked: list = field(default_factory=list)
     notes_played: list = field(default_factory=list)  # note_on notes, in order
+    asked: list = field(default_factory=list)  # the plan's notes: (press time, note, key, press pose)
     seconds: float = 0.0
 
 
@@ -154,19 +238,34 @@ def samples_of(agent: str, cfg: ObserveConfig, babble: BabbleConfig) -> int:
     return int(math.floor(duration * babble.sample_rate + 1e-9)) + 1
 
 
-def make_agent(agent: str, cfg: ObserveConfig, babble: BabbleConfig):
+def make_agent(agent: str, cfg: ObserveConfig, babble: BabbleConfig, reference: dict | None = None):
     rng = np.random.default_rng([cfg.seed, AGENTS.index(agent)])
     sc = scene_config(babble)
     if agent == "piano_human":
-        return others.PianoHuman(sc, cfg.piano_human, rng)
+        if not reference:
+            raise ValueError("piano_human needs the press points (load_reference)")
+        return others.PianoHuman(sc, cfg.piano_human, rng, reference["points"])
     return others.FreeHand(sc, cfg.free_motion, rng)
 
 
-def _metadata(agent, cfg: ObserveConfig, babble: BabbleConfig, eyes, actor) -> dict:
+def _round(x, nd=4) -> list:
+    return [round(float(v), nd) for v in x]
+
+
+def _metadata(agent, cfg: ObserveConfig, babble: BabbleConfig, eyes, actor, reference) -> dict:
     if agent == "piano_human":
         model = {"urdf": others.HUMAN_ARM_URDF.name, "joints": list(others.HUMAN_JOINTS),
                  "shoulder_position_m": list(cfg.piano_human.shoulder_position)}
-        demo = {"notes_asked": [{"time": round(t, 6), "note": n, "key": k} for t, n, k in actor.asked]}
+        demo = {"notes_asked": [{"time": round(t, 6), "note": n, "key": k,
+                                 "hand_centre_target_m": _round(pose["target"]),
+                                 "hand_centre_planned_m": _round(pose["centre"]),
+                                 "fingertip_bottom_m": _round(pose["fingertip"]),
+                                 "pitch_deg": round(pose["pitch_deg"], 2), "yaw_deg": round(pose["yaw_deg"], 2),
+                                 "planned_error_m": round(pose["error_m"], 5)} for t, n, k, pose in actor.asked],
+                "press_reference": {"path": Path(reference["path"]).name, "sha256": reference["sha256"],
+                                    "reference_press": cfg.piano_human.reference_press,
+                                    "keys": {str(k): {"hand_centre_m": _round(r["point"]), "samples": r["samples"]}
+                                             for k, r in sorted(reference["reference"].items())}}}
     else:
         model = {"urdf": others.GLOVE_URDF.name}
         demo = {"path": "sums of sines per axis (free_motion params), from the seed"}
@@ -188,21 +287,24 @@ def _metadata(agent, cfg: ObserveConfig, babble: BabbleConfig, eyes, actor) -> d
     }
 
 
-def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progress=None) -> ObserveStats:
-    """Record one demonstration to an open binary ``stream``."""
+def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progress=None,
+            reference: dict | None = None) -> ObserveStats:
+    """Record one demonstration to an open binary ``stream``; piano_human needs ``reference``
+    (``load_reference``: the robot's own press points)."""
     stats = ObserveStats(agent)
     start = time.perf_counter()
-    actor = make_agent(agent, cfg, babble)
+    actor = make_agent(agent, cfg, babble, reference)
     view = None
     try:
         view = others.ObserverView(scene_config(babble), agent, cfg.piano_human.shoulder_position)
         seen = view.robot_hand_in_view()
         if any(seen.values()):
             raise RuntimeError(f"the robot's own hand is in view at its rest pose ({seen})")
-        stats.notes_asked = [n for _, n, _ in actor.asked]
+        stats.notes_asked = [a[1] for a in actor.asked]
+        stats.asked = list(actor.asked)
         rec = mcap_io.Recording(stream, topics=TOPICS)
         write_eye_transforms(rec, view.eyes)
-        rec.metadata(SECTION, _metadata(agent, cfg, babble, view.eyes, actor))
+        rec.metadata(SECTION, _metadata(agent, cfg, babble, view.eyes, actor, reference))
         n = samples_of(agent, cfg, babble)
         for k in range(n):
             t_ns = ns(actor.time)
@@ -238,10 +340,11 @@ def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progre
     return stats
 
 
-def capture_to(agent: str, cfg: ObserveConfig, babble: BabbleConfig, path, progress=None) -> ObserveStats:
+def capture_to(agent: str, cfg: ObserveConfig, babble: BabbleConfig, path, progress=None,
+               reference: dict | None = None) -> ObserveStats:
     """Capture to ``path`` atomically: an interrupted capture leaves nothing there."""
     with mcap_io.AtomicFile(path) as stream:
-        return capture(agent, cfg, babble, stream, progress=progress)
+        return capture(agent, cfg, babble, stream, progress=progress, reference=reference)
 
 
 # --- the stage --------------------------------------------------------------------------
@@ -249,10 +352,16 @@ def capture_to(agent: str, cfg: ObserveConfig, babble: BabbleConfig, path, progr
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file (its observe: and babble: sections)")
     parser.add_argument("--out-dir", default="data/raw/others", help="one <agent>.mcap per demonstration here")
+    parser.add_argument("--babbling", default="data/raw/babbling.mcap",
+                        help="the robot's babbling recording: where its hand is when it presses each key (piano_human)")
 
 
 def run(args) -> int:
     cfg, babble = load(args.params)
+    reference = load_reference(cfg, babble, args.babbling, str(args.params))
+    if reference:
+        log.info("press points from %s (sha256 %s…): %s", args.babbling, reference["sha256"][:12],
+                 {int(k): [round(float(v), 3) for v in p] for k, p in reference["points"].items()})
     log.info("observe params %s", json.dumps(cfg.to_dict(), sort_keys=True))
     log.info("seed %d; scene from babble: %g Hz samples, %s images", cfg.seed, babble.sample_rate, babble.image_format)
     log.info("versions %s", json.dumps(versions(), sort_keys=True))
@@ -260,14 +369,15 @@ def run(args) -> int:
     for agent in cfg.agents:
         n = samples_of(agent, cfg, babble)
         with tqdm(total=n, unit="sample", desc=agent) as bar:
-            stats = capture_to(agent, cfg, babble, out / f"{agent}.mcap", progress=bar.update)
+            stats = capture_to(agent, cfg, babble, out / f"{agent}.mcap", progress=bar.update, reference=reference)
         log.info("wrote %s: %d samples (%.0f s simulated) in %.1f s; hand in view: left %.1f%%, right %.1f%%, "
                  "both %.1f%%; robot pixels %d", out / f"{agent}.mcap", stats.samples, stats.samples / babble.sample_rate,
                  stats.seconds, 100 * stats.in_view["left"] / stats.samples,
                  100 * stats.in_view["right"] / stats.samples, 100 * stats.both_in_view / stats.samples,
                  stats.robot_pixels)
         if agent == "piano_human":
-            log.info("notes asked %s; played %s", stats.notes_asked, stats.notes_played)
+            log.info("notes asked %s; played %s; planned hand centre at the press bottoms vs the targets: %s m",
+                     stats.notes_asked, stats.notes_played, [round(float(a[3]["error_m"]), 4) for a in stats.asked])
     return 0
 
 

@@ -4,10 +4,13 @@ Both wear a grey glove (the iCub hand's 0.9 grey), so that the robot's grey-blob
 finds their hand as it finds its own; the rest of the person (blue shirt, skin) is not grey.
 
 - ``PianoHuman``: a seated adult's right arm (``assets/human_arm.urdf``: 6 joints, adult
-  lengths, its own layout) across the keyboard from the robot, in a physics client with the
-  same dynamic keyboard as the babbling scene. Its fingertip follows a minimum-jerk path
-  (hover above a key, press, hold, release) solved by PyBullet's IK and sent to position
-  motors, so the notes it sounds are the ones the keys detect, as for the robot.
+  lengths, its own layout, curled fingers) across the keyboard from the robot, in a physics
+  client with the same dynamic keyboard as the babbling scene. It presses each key with its
+  hand centre where the robot's hand centre was when the robot pressed that key in its
+  babbling (the press points, ``press_pose``), so that matching its hand in the images means
+  pressing the same key. Its fingertip follows a minimum-jerk path (hover above a key, press,
+  hold, release) solved by PyBullet's IK and sent to position motors, so the notes it sounds
+  are the ones the keys detect, as for the robot.
 - ``FreeHand``: a gloved hand with no arm (``assets/glove.urdf``), moved kinematically
   along sums of low-frequency sines from the seed, partly outside the robot's babbling
   region (the paper's known/seen/covered case).
@@ -173,53 +176,109 @@ class PianoHumanConfig:
     hold: float = 0.8  # s held at the bottom
     hover_height: float = 0.04  # m above the key tops between notes
     press_depth: float = 0.013  # m below the key top the fingertip aims for (key travel 0.010)
-    jitter: float = 0.01  # m: per note, the press point along the key and the hover height vary by up to this
+    jitter: float = 0.01  # m: per note, the hover height varies by up to this, the press point along the key by half
     lead_in: float = 3.0  # s from the rest point to the first hover point
     lead_out: float = 3.0  # s back to the rest point after the last note
-    shoulder_position: tuple[float, ...] = (-0.80, 0.22, 0.40)  # m, world: the person's right shoulder
-    rest_position: tuple[float, ...] = (-0.38, 0.20, 0.12)  # m, world: the fingertip before and after
+    shoulder_position: tuple[float, ...] = (-0.70, 0.14, 0.34)  # m, world: the person's right shoulder
+    rest_position: tuple[float, ...] = (-0.36, 0.18, 0.10)  # m, world: the fingertip before and after
+    pitch_range_deg: tuple[float, ...] = (-10.0, 40.0)  # the hand's pitch (knuckles' line below horizontal) allowed
+    yaw_range_deg: tuple[float, ...] = (-20.0, 20.0)  # the hand's turn about the vertical allowed (0: fingers +x)
+    reference_press: float = 0.9  # share of the key travel: the robot's press bottoms in the babbling reference
+    key_margin: float = 0.012  # m: the fingertip stays this far inside the key's ends
+    reference_offset: tuple[float, ...] = (0.0, 0.0, 0.005)  # m, world: added to the robot's press points
 
     def duration(self) -> float:
         return self.lead_in + len(self.melody) * self.note_period + self.lead_out
 
 
 PAUSE = 0.3  # s at the hover point after a release, before moving on
+REST_PITCH_DEG = 10.0  # the hand's pitch at the rest point
+SIDE_CLEARANCE = 0.003  # m between the fingertip and a neighbour key's side at the bottom of a press
 
 
-def piano_plan(cfg: PianoHumanConfig, keyboard_position, rng: np.random.Generator) -> tuple[Waypoints, list]:
-    """The fingertip's waypoints (x, y, z in the world, m; the hand's yaw, deg) and the notes
-    asked: [(press start s, note, key)].
+def natural_yaw(point, shoulder) -> float:
+    """The hand's yaw (deg) a relaxed arm gives when the fingertip reaches ``point``: it
+    turns towards where it reaches, as the forearm does."""
+    d = np.asarray(point[:3], dtype=float) - np.asarray(shoulder, dtype=float)
+    return HAND_YAW_GAIN * math.degrees(math.atan2(d[1], d[0]))
+
+
+def press_pose(key: int, target, keyboard_position, cfg: PianoHumanConfig, shoulder) -> dict:
+    """The hand pose at the bottom of a press of ``key`` that puts the hand centre nearest
+    ``target`` (world, m): the fingertip on the key (``key_margin`` inside its ends, SIDE_CLEARANCE
+    from its neighbours), the key at
+    its bottom stop, the hand's pitch and yaw within their ranges (a 1-deg grid; the turn
+    nearest the natural one among equals). Returns the fingertip at the bottom, pitch and
+    yaw (deg), the hand centre reached and its distance to the target."""
+    geo = hand_geometry()
+    tip, radius = geo["fingertip"]
+    centre = hand_centre()
+    target = np.asarray(target, dtype=float)
+    top = key_top(key, keyboard_position)
+    z_tip = top[2] - piano.TRAVEL + radius  # the fingertip's centre with the key at its bottom stop
+    half_x = piano.KEY_LENGTH / 2 - cfg.key_margin
+    half_y = max(piano.KEY_PITCH / 2 - radius - SIDE_CLEARANCE, 0.0)  # never touching a neighbour key
+    pitches = np.arange(cfg.pitch_range_deg[0], cfg.pitch_range_deg[1] + 1e-9, 1.0)
+    yaws = np.arange(cfg.yaw_range_deg[0], cfg.yaw_range_deg[1] + 1e-9, 1.0)
+    P, Y = np.meshgrid(pitches, yaws, indexing="ij")
+    th, ps = np.radians(P).ravel(), np.radians(Y).ravel()
+    # centre - fingertip in the world for every (pitch, yaw): playing_rotation's axes, vectorised
+    d = centre - tip  # hand link frame
+    fingers = np.stack([np.cos(th) * np.cos(ps), np.cos(th) * np.sin(ps), -np.sin(th)], 1)  # -z
+    palm = np.stack([-np.sin(th) * np.cos(ps), -np.sin(th) * np.sin(ps), -np.cos(th)], 1)  # +x
+    y_ax = np.cross(-fingers, palm)
+    offset = d[0] * palm + d[1] * y_ax - d[2] * fingers
+    f = np.empty_like(offset)
+    f[:, 0] = np.clip(target[0] - offset[:, 0], top[0] - half_x, top[0] + half_x)
+    f[:, 1] = np.clip(target[1] - offset[:, 1], top[1] - half_y, top[1] + half_y)
+    f[:, 2] = z_tip
+    reached = f + offset
+    err = np.linalg.norm(reached - target, axis=1)
+    yaw0 = natural_yaw(target, shoulder)
+    cost = np.round(err, 4) + 1e-5 * (np.abs(np.degrees(ps) - yaw0) + np.abs(np.degrees(th) - REST_PITCH_DEG))
+    i = int(np.argmin(cost))
+    return {"fingertip": f[i], "pitch_deg": float(np.degrees(th[i])), "yaw_deg": float(np.degrees(ps[i])),
+            "centre": reached[i], "error_m": float(err[i])}
+
+
+def piano_plan(cfg: PianoHumanConfig, keyboard_position, rng: np.random.Generator,
+               press_points: dict) -> tuple[Waypoints, list]:
+    """The fingertip's waypoints (x, y, z in the world, m; the hand's yaw and pitch, deg) and
+    the notes asked: [(press start s, note, key, press pose)].
+
+    ``press_points``: key index -> where the hand centre should be at the bottom of a press
+    of that key (world, m): the robot's own hand centre when it pressed that key in its
+    babbling (``observe.robot_press_points``), so that matching the demonstrator's hand in
+    the image means pressing the same key. Each press's pose is ``press_pose``'s.
 
     Note i's period starts at lead_in + i note_period (PAUSE before it, the fingertip leaves
     the previous hover point): it reaches the key's hover point move_time later, waits,
     goes down (press_time), holds, comes back up (press_time) and pauses PAUSE.
     """
     notes = piano.notes()
-    tip_radius = hand_geometry()["fingertip"][1]
     shoulder = np.asarray(cfg.shoulder_position, dtype=float)
-
-    def posed(point):  # the hand turns towards where it reaches, as the forearm does
-        d = point - shoulder
-        return np.array([*point, HAND_YAW_GAIN * math.degrees(math.atan2(d[1], d[0]))])
-
-    rest = posed(np.asarray(cfg.rest_position, dtype=float))
+    rest_tip = np.asarray(cfg.rest_position, dtype=float)
+    rest = np.array([*rest_tip, natural_yaw(rest_tip, shoulder), REST_PITCH_DEG])
     times, points, asked = [0.0, cfg.lead_in - PAUSE], [rest, rest], []
     for i, note in enumerate(cfg.melody):
         key = notes.index(note)
-        # the person's end of the key (they face the robot across the keyboard), varied per note
-        along = -piano.KEY_LENGTH / 2 + 0.025 + rng.uniform(-1, 1) * cfg.jitter
-        top = key_top(key, keyboard_position) + np.array([along, 0.0, tip_radius])
-        hover = top + np.array([0.0, 0.0, cfg.hover_height + rng.uniform(0, 1) * cfg.jitter])
-        down = top - np.array([0.0, 0.0, cfg.press_depth])
+        if key not in press_points:
+            raise ValueError(f"no press point for key {key} (note {note})")
+        target = (np.asarray(press_points[key], dtype=float) + np.asarray(cfg.reference_offset, dtype=float)
+                  + np.array([rng.uniform(-0.5, 0.5) * cfg.jitter, 0, 0]))
+        pose = press_pose(key, target, keyboard_position, cfg, shoulder)
+        tip = pose["fingertip"]
+        top_z = key_top(key, keyboard_position)[2] + hand_geometry()["fingertip"][1]
+        angles = [pose["yaw_deg"], pose["pitch_deg"]]
+        hover = np.array([tip[0], tip[1], top_z + cfg.hover_height + rng.uniform(0, 1) * cfg.jitter, *angles])
+        down = np.array([tip[0], tip[1], top_z - cfg.press_depth, *angles])
         start = cfg.lead_in + i * cfg.note_period
         press = start + cfg.note_period - PAUSE - 2 * cfg.press_time - cfg.hold
-        hover, down = posed(hover), posed(down)
-        down[3] = hover[3]
         for tt, pt in ((start + cfg.move_time, hover), (press, hover), (press + cfg.press_time, down),
                        (press + cfg.press_time + cfg.hold, down), (press + 2 * cfg.press_time + cfg.hold, hover)):
             times.append(tt)
             points.append(pt)
-        asked.append((press, int(note), key))
+        asked.append((press, int(note), key, {**pose, "target": target}))
     end = cfg.lead_in + len(cfg.melody) * cfg.note_period
     times += [end + max(cfg.lead_out - 0.5, 0.5 * cfg.lead_out), cfg.duration()]
     points += [rest, rest]
@@ -306,7 +365,7 @@ class PianoHuman:
 
     name = "piano_human"
 
-    def __init__(self, scene: SceneConfig, cfg: PianoHumanConfig, rng: np.random.Generator):
+    def __init__(self, scene: SceneConfig, cfg: PianoHumanConfig, rng: np.random.Generator, press_points: dict):
         self.cfg = cfg
         self.physics = p.connect(p.DIRECT)
         pc = self.physics
@@ -316,7 +375,7 @@ class PianoHuman:
         p.setGravity(0, 0, -9.81, physicsClientId=pc)
         self.piano = Piano(pc, scene.keyboard_position)
         self.arm = HumanArmBody(pc, cfg.shoulder_position)
-        self.path, self.asked = piano_plan(cfg, scene.keyboard_position, rng)
+        self.path, self.asked = piano_plan(cfg, scene.keyboard_position, rng, press_points)
         geo = hand_geometry()
         self.tip = geo["fingertip"][0]  # fingertip centre, hand link frame
         self.physics_rate = scene.physics_rate
@@ -332,8 +391,8 @@ class PianoHuman:
 
     def solve(self, target, iterations: int = 1) -> list[float]:
         """Joint targets (rad) putting the fingertip at ``target[:3]`` in the playing pose,
-        the hand turned by ``target[3]`` deg about the vertical."""
-        rot = playing_rotation(yaw_deg=float(target[3]))
+        the hand turned by ``target[3]`` deg about the vertical and pitched ``target[4]`` deg."""
+        rot = playing_rotation(float(target[4]), float(target[3]))
         wrist = np.asarray(target[:3]) - rot @ self.tip
         a = self.arm
         for _ in range(iterations):

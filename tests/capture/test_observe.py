@@ -16,7 +16,7 @@ from pipeline.capture import mcap_io, observe as ob
 from pipeline.capture.config import from_dict as babble_from_dict
 from pipeline.capture.reading import decoders, iter_messages
 from pipeline.cli import main
-from pipeline.errors import ParamError
+from pipeline.errors import DataError, ParamError
 from pipeline.simulation import others, piano
 from pipeline.simulation.scene import SceneConfig
 
@@ -39,9 +39,41 @@ PER_SAMPLE = ("/camera/left/image", "/camera/right/image", "/camera/left/calibra
               "/camera/right/calibration", "/piano/keys", "/ground_truth/hand")
 
 
+# Where a robot's hand centre is at the bottom of its presses of keys 0-4 (world, m): a
+# babbling reference for the piano player (the workspace babbling's medians, rounded).
+REFERENCE = {0: (-0.288, 0.050, -0.001), 1: (-0.312, 0.108, 0.011), 2: (-0.315, 0.140, 0.012),
+             3: (-0.316, 0.156, 0.013), 4: (-0.320, 0.183, 0.014)}
+
+
+def write_reference(path, points=REFERENCE, per_key=6):
+    """A babbling-like recording (/piano/keys, /ground_truth/hand at 4 Hz): per key, samples
+    with that key at its bottom stop and the hand near the point, between samples at rest."""
+    rng = np.random.default_rng(0)
+    with open(path, "wb") as f:
+        rec = mcap_io.Recording(f, topics=["/piano/keys", "/ground_truth/hand"])
+        k = 0
+        for key, point in points.items():
+            for i in range(2 * per_key):
+                down = i % 2 == 0
+                dep = [0.0] * piano.NUM_KEYS
+                if down:
+                    dep[key] = piano.TRAVEL * rng.uniform(0.92, 1.0)
+                pos = np.asarray(point) + (rng.normal(0, 0.003, 3) if down else [0.05, 0.0, 0.1])
+                t = k * 250_000_000
+                rec.json("/piano/keys", {"depression_m": dep, "sounding": []}, t)
+                rec.json("/ground_truth/hand", {"frame_id": "world", "position_m": [float(v) for v in pos]}, t)
+                k += 1
+        rec.finish()
+    return path
+
+
 def write_params(path, seed=0, extra=""):
     path.write_text(SHORT.format(seed=seed) + extra)
     return path
+
+
+def reference_points(keys=range(5)):
+    return {k: np.asarray(REFERENCE[k]) for k in keys}
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +81,9 @@ def observed(tmp_path_factory):
     """The stage, run from the CLI on short demonstrations: {agent: path}."""
     d = tmp_path_factory.mktemp("observe")
     params = write_params(d / "params.yaml")
-    assert main(["observe", "--params", str(params), "--out-dir", str(d / "others")]) == 0
-    return {a: d / "others" / f"{a}.mcap" for a in ob.AGENTS} | {"params": params, "dir": d}
+    ref = write_reference(d / "babbling.mcap")
+    assert main(["observe", "--params", str(params), "--out-dir", str(d / "others"), "--babbling", str(ref)]) == 0
+    return {a: d / "others" / f"{a}.mcap" for a in ob.AGENTS} | {"params": params, "dir": d, "babbling": ref}
 
 
 def messages(path) -> dict:
@@ -148,8 +181,9 @@ def test_free_motion_sounds_nothing_and_moves_smoothly(observed):
 
 def test_same_seed_same_bytes_other_seed_other_path(observed, tmp_path):
     cfg, babble = ob.load(observed["params"])
+    reference = ob.load_reference(cfg, babble, observed["babbling"])
     for agent in ob.AGENTS:  # in this process, as the stage did in its own
-        stats = ob.capture_to(agent, cfg, babble, tmp_path / f"{agent}.mcap")
+        stats = ob.capture_to(agent, cfg, babble, tmp_path / f"{agent}.mcap", reference=reference)
         assert (tmp_path / f"{agent}.mcap").read_bytes() == observed[agent].read_bytes(), agent
         assert stats.robot_pixels == 0  # no robot pixel in any image
         if agent == "piano_human":
@@ -161,7 +195,7 @@ def test_same_seed_same_bytes_other_seed_other_path(observed, tmp_path):
 
 def test_the_glove_is_the_human_arms_hand():
     arm, glove = others.hand_geometry(others.HUMAN_ARM_URDF), others.hand_geometry(others.GLOVE_URDF)
-    assert len(arm["boxes"]) == len(glove["boxes"]) == 3
+    assert len(arm["boxes"]) == len(glove["boxes"]) == 4  # palm, fingers, their curled tips, thumb
     for (c1, s1), (c2, s2) in zip(arm["boxes"], glove["boxes"]):
         assert np.array_equal(c1, c2) and np.array_equal(s1, s2)
     # the glove is the robot hand's grey; nothing else of the person is grey
@@ -178,21 +212,67 @@ def test_the_arm_has_adult_lengths_and_its_own_joints():
     assert tuple(n for n, j in joints.items() if j.get("type") == "revolute") == others.HUMAN_JOINTS
     z = lambda name: float(joints[name].find("origin").get("xyz").split()[2])
     assert z("elbow") == -0.30 and z("wrist_flexion") == -0.26  # upper arm, forearm (m)
-    tip = others.hand_geometry()["fingertip"][0]
-    assert 0.17 < -tip[2] < 0.21  # wrist to fingertip
+    # wrist to the middle fingertip along the curled finger: palm, proximal segment, curled tip
+    palm, fingers, tips, _ = others.hand_geometry()["boxes"]
+    assert 0.16 < palm[1][2] + fingers[1][2] + tips[1][0] < 0.21
 
 
-def test_the_plan_presses_each_asked_key_once():
-    cfg = others.PianoHumanConfig(melody=(60, 76, 67))
-    path, asked = others.piano_plan(cfg, (-0.30, 0.20, -0.02), np.random.default_rng(0))
-    assert [n for _, n, _ in asked] == [60, 76, 67] and [k for *_, k in asked] == [0, 9, 4]
-    top = -0.02 + others.hand_geometry()["fingertip"][1]
-    for t, note, key in asked:
+def test_the_plan_presses_each_asked_key_once_with_the_hand_where_the_robots_was():
+    cfg = others.PianoHumanConfig(melody=(60, 64, 67), jitter=0.0)
+    kp = (-0.30, 0.20, -0.02)
+    path, asked = others.piano_plan(cfg, kp, np.random.default_rng(0), reference_points())
+    assert [a[1] for a in asked] == [60, 64, 67] and [a[2] for a in asked] == [0, 2, 4]
+    top = kp[2] + others.hand_geometry()["fingertip"][1]
+    for t, note, key, pose in asked:
         down = path.at(t + cfg.press_time + cfg.hold / 2)
         assert down[2] == pytest.approx(top - cfg.press_depth)
-        assert down[1] == pytest.approx(others.key_top(key, (-0.30, 0.20, -0.02))[1])
+        # the fingertip on its key, clear of the neighbours
+        assert abs(down[1] - others.key_top(key, kp)[1]) <= piano.KEY_PITCH / 2 - 0.007 - others.SIDE_CLEARANCE + 1e-9
         assert path.at(t)[2] > top + cfg.hover_height - 1e-9
+        target = np.asarray(REFERENCE[key]) + np.asarray(cfg.reference_offset)
+        assert np.allclose(pose["target"], target)
+        assert pose["error_m"] == pytest.approx(np.linalg.norm(pose["centre"] - target))
+        if key != 0:  # E, G: the hand centre lands on the robot's (C: its hand beside the keyboard, the nearest reachable)
+            assert pose["error_m"] < 0.005
+        assert pose["error_m"] < 0.03
+        # the pose's hand centre is the glove's centre with the fingertip at the key's bottom stop
+        rot = others.playing_rotation(pose["pitch_deg"], pose["yaw_deg"])
+        tip_link, radius = others.hand_geometry()["fingertip"]
+        centre = pose["fingertip"] + rot @ (others.hand_centre() - tip_link)
+        assert np.allclose(centre, pose["centre"]) and pose["fingertip"][2] == pytest.approx(kp[2] - piano.TRAVEL + radius)
     assert path.duration == pytest.approx(cfg.duration())
+    with pytest.raises(ValueError):
+        others.piano_plan(others.PianoHumanConfig(melody=(72,)), kp, np.random.default_rng(0), reference_points())
+
+
+def test_press_points_are_the_robots_press_bottoms(tmp_path):
+    ref = ob.robot_press_points(write_reference(tmp_path / "b.mcap"), 0.9)
+    assert set(ref) == set(REFERENCE)
+    for k, r in ref.items():
+        assert r["samples"] == 6 and np.linalg.norm(r["point"] - REFERENCE[k]) < 0.004
+    assert ob.robot_press_points(tmp_path / "b.mcap", 1.0) == {}  # no press reaches the whole travel here
+    cfg = ob.from_params({"observe": {"piano_human": {"melody": [60, 72]}}})
+    with pytest.raises(DataError) as err:
+        ob.press_points_for(cfg, ref, tmp_path / "b.mcap")
+    assert "melody[1]" in str(err.value) and "key 7" in str(err.value)
+    with pytest.raises(DataError):
+        ob.robot_press_points(tmp_path / "none.mcap", 0.9)
+    (tmp_path / "bad.mcap").write_bytes(b"not an mcap")
+    with pytest.raises(DataError):
+        ob.robot_press_points(tmp_path / "bad.mcap", 0.9)
+
+
+def test_the_hand_centre_lands_on_the_press_points(observed):
+    """In the recording: at the bottom of each press, the demonstrator's hand centre is where
+    the plan put it (physics, IK and motors reach the planned pose)."""
+    msgs = messages(observed["piano_human"])
+    pos = np.array([m["position_m"] for _, m in msgs["/ground_truth/hand"]])
+    dep = np.array([m["depression_m"] for _, m in msgs["/piano/keys"]])
+    asked = json.loads(summary(observed["piano_human"])[1]["observe"]["demonstration"])["notes_asked"]
+    for a in asked:
+        bottom = dep[:, a["key"]] >= 0.6 * piano.TRAVEL
+        assert bottom.any()
+        assert np.linalg.norm(np.median(pos[bottom], axis=0) - a["hand_centre_planned_m"]) < 0.006, a
 
 
 @pytest.mark.parametrize("extra, key", [
@@ -219,6 +299,11 @@ def test_unknown_key_and_defaults(tmp_path, extra, key):
     ({"piano_human": {"hold": "long"}}, "observe.piano_human.hold"),
     ({"piano_human": {"shoulder_position": [-1.5, 0.2, 0.4]}}, "observe.piano_human.shoulder_position"),
     ({"piano_human": {"rest_position": [0.1, 0.2]}}, "observe.piano_human.rest_position"),
+    ({"piano_human": {"yaw_range_deg": [20, -20]}}, "observe.piano_human.yaw_range_deg"),
+    ({"piano_human": {"pitch_range_deg": [0]}}, "observe.piano_human.pitch_range_deg"),
+    ({"piano_human": {"reference_press": 0.3}}, "observe.piano_human.reference_press"),
+    ({"piano_human": {"reference_offset": [0, 0, 0.2]}}, "observe.piano_human.reference_offset"),
+    ({"piano_human": {"key_margin": -0.01}}, "observe.piano_human.key_margin"),
     ({"free_motion": {"max_frequency": 3.0}}, "observe.free_motion.max_frequency"),
     ({"free_motion": {"duration": 0}}, "observe.free_motion.duration"),
     ({"free_motion": {"speed": 1}}, "observe.free_motion.speed"),
@@ -228,7 +313,7 @@ def test_unknown_key_and_defaults(tmp_path, extra, key):
 def test_bad_params_name_the_key(section, key):
     with pytest.raises(ParamError) as err:
         cfg = ob.from_params({"observe": section})
-        ob.check_reach(cfg, babble_from_dict({}))
+        ob.check_reach(cfg, babble_from_dict({}), reference_points())
     assert err.value.key == key
 
 
@@ -237,6 +322,24 @@ def test_stage_reports_bad_params_without_a_traceback(tmp_path, capsys):
     assert main(["observe", "--params", str(params), "--out-dir", str(tmp_path / "o")]) == 2
     assert "observe.free_motion_typo" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_stage_without_the_babbling_reference_names_it(tmp_path, capsys):
+    params = write_params(tmp_path / "p.yaml")
+    missing = tmp_path / "no_babbling.mcap"
+    assert main(["observe", "--params", str(params), "--out-dir", str(tmp_path / "o"), "--babbling", str(missing)]) == 2
+    assert "no_babbling.mcap" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+    # a reference without the melody's keys: the key is named
+    ref = write_reference(tmp_path / "b.mcap", points={2: REFERENCE[2]})
+    assert main(["observe", "--params", str(params), "--out-dir", str(tmp_path / "o"), "--babbling", str(ref)]) == 2
+    assert "never pressed key 0" in capsys.readouterr().err
+    # free_motion alone needs no reference
+    free = write_params(tmp_path / "f.yaml", extra="").read_text().replace("[piano_human, free_motion]", "[free_motion]")
+    (tmp_path / "f.yaml").write_text(free.replace("duration: 6.0", "duration: 0.5"))
+    assert main(["observe", "--params", str(tmp_path / "f.yaml"), "--out-dir", str(tmp_path / "o"),
+                 "--babbling", str(missing)]) == 0
+    assert (tmp_path / "o" / "free_motion.mcap").exists()
 
 
 def test_babbling_recording_registers_every_topic(tmp_path):

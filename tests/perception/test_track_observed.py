@@ -10,11 +10,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.capture import observe as ob
+from pipeline.capture import mcap_io, observe as ob
 from pipeline.cli import main
 from pipeline.dataset import frames as F, tables
 from pipeline.errors import DataError
 from pipeline.perception import observed as O, recording as R, track
+from pipeline.simulation import piano
 
 PARAMS = """
 babble: {}
@@ -33,13 +34,30 @@ track:
 """
 
 
+def write_reference(path):
+    """A babbling-like recording for the piano player's press points: keys 1 (D) and 3 (F)
+    at their bottom stop with the robot's hand centre at its place for them (m)."""
+    points = {1: (-0.312, 0.108, 0.011), 3: (-0.316, 0.156, 0.013)}
+    with open(path, "wb") as f:
+        rec = mcap_io.Recording(f, topics=["/piano/keys", "/ground_truth/hand"])
+        for i in range(12):
+            key = 1 if i < 6 else 3
+            dep = [0.0] * piano.NUM_KEYS
+            dep[key] = piano.TRAVEL
+            rec.json("/piano/keys", {"depression_m": dep, "sounding": []}, i * 250_000_000)
+            rec.json("/ground_truth/hand", {"frame_id": "world", "position_m": list(points[key])}, i * 250_000_000)
+        rec.finish()
+    return path
+
+
 @pytest.fixture(scope="module")
 def observed(tmp_path_factory):
     """Both demonstrations recorded, then tracked, as the dvc stages do (CLI)."""
     d = tmp_path_factory.mktemp("observed")
     params = d / "params.yaml"
     params.write_text(PARAMS)
-    assert main(["observe", "--params", str(params), "--out-dir", str(d / "raw")]) == 0
+    ref = write_reference(d / "babbling.mcap")
+    assert main(["observe", "--params", str(params), "--out-dir", str(d / "raw"), "--babbling", str(ref)]) == 0
     out = {"params": params, "dir": d}
     for agent in ob.AGENTS:
         frames, metrics = d / "processed" / f"{agent}.parquet", d / "metrics" / f"tracking_{agent}.json"

@@ -5,14 +5,16 @@ Frame of the base (`torso`): x forward (where the person faces), y to the person
 its origin is the right shoulder's centre. At zero every joint leaves the arm hanging down
 (-z) with the palm facing the body (+y), the thumb forward.
 
-Lengths (an adult's, 50th percentile): upper arm 0.30 m, forearm 0.26 m, hand 0.19 m
-(wrist to the middle fingertip). Six joints, none of them the iCub's layout: a 3-joint
+Lengths (an adult's, 50th percentile): upper arm 0.30 m, forearm 0.26 m, hand 0.18 m
+(wrist to the middle fingertip along the finger), the fingers curled as a pianist's: their
+tips bend 90 deg towards the palm, so that with the palm near horizontal the fingertip is
+under the knuckles and the hand centre 3-4 cm above the key it presses. Six joints, none of them the iCub's layout: a 3-joint
 shoulder (flexion, abduction, rotation about the upper arm), the elbow, forearm pronation
 and wrist flexion.
 
 Colours: a blue shirt (torso, sleeve), skin (forearm, head) and a GREY GLOVE (the hand:
 the same colour as the iCub's hand, 0.9 grey, so that the robot's grey-blob tracker sees it
-as it sees its own hand). Only the hand collides (a fingertip sphere at the middle finger):
+as it sees its own hand). Only the hand collides (a 7 mm fingertip sphere at the curled middle finger):
 the rest of the arm is visual, so it cannot knock the keyboard.
 -->
 <robot name="human_arm">
@@ -55,10 +57,11 @@ the rest of the arm is visual, so it cannot knock the keyboard.
        targets it). -->
   <link name="hand">
     <inertial><mass value="0.4"/><inertia ixx="0.0012" ixy="0" ixz="0" iyy="0.0012" iyz="0" izz="0.0003"/></inertial>
-    <visual name="palm"><origin xyz="0 0 -0.05"/><geometry><box size="0.03 0.085 0.10"/></geometry><material name="glove"/></visual>
-    <visual name="fingers"><origin xyz="0.006 0 -0.1425"/><geometry><box size="0.02 0.078 0.085"/></geometry><material name="glove"/></visual>
+    <visual name="palm"><origin xyz="0 0 -0.05"/><geometry><box size="0.028 0.085 0.10"/></geometry><material name="glove"/></visual>
+    <visual name="fingers"><origin xyz="0 0 -0.1225"/><geometry><box size="0.02 0.078 0.045"/></geometry><material name="glove"/></visual>
+    <visual name="fingertips"><origin xyz="0.025 0 -0.135"/><geometry><box size="0.03 0.078 0.02"/></geometry><material name="glove"/></visual>
     <visual name="thumb"><origin xyz="0.012 -0.052 -0.065"/><geometry><box size="0.022 0.024 0.06"/></geometry><material name="glove"/></visual>
-    <collision name="fingertip"><origin xyz="0.006 0 -0.185"/><geometry><sphere radius="0.009"/></geometry></collision>
+    <collision name="fingertip"><origin xyz="0.035 0 -0.137"/><geometry><sphere radius="0.007"/></geometry></collision>
   </link>
 
   <joint name="shoulder_flexion" type="revolute">
