@@ -245,6 +245,148 @@ stages:
       - report.meshes
     outs:
       - reports/recordings/imitation.rrd
+  # --- the paper's comparison (Table 4) on the simulated data, with the cheap schedule of
+  # params.yaml: comparison (the full ten-seed study: studies/sim_comparison/run.sh)
+  comparison_params:
+    cmd: >-
+      python -m pipeline comparison-params --params params.yaml --out-dir data/comparison/params
+      --recipe vae=studies/icub2019/comparison/vae.yaml
+      --recipe vae_aug=studies/icub2019/comparison/vae_aug.yaml
+      --recipe droniou=studies/icub2019/comparison/droniou.yaml
+      --recipe droniou_aug=studies/icub2019/comparison/droniou_aug.yaml
+      --recipe ffnets=studies/icub2019/comparison/ffnets.yaml
+      --recipe ffnets_mean=studies/icub2019/comparison/ffnets_mean.yaml
+      --recipe poe=studies/icub2019/comparison/poe.yaml
+      --recipe mopoe=studies/icub2019/comparison/mopoe.yaml
+      --dataset complete=complete
+      --dataset augmented=complete,previous_only,imitation,vision_only
+    deps:
+      - studies/icub2019/comparison/vae.yaml
+      - studies/icub2019/comparison/vae_aug.yaml
+      - studies/icub2019/comparison/droniou.yaml
+      - studies/icub2019/comparison/droniou_aug.yaml
+      - studies/icub2019/comparison/ffnets.yaml
+      - studies/icub2019/comparison/ffnets_mean.yaml
+      - studies/icub2019/comparison/poe.yaml
+      - studies/icub2019/comparison/mopoe.yaml
+      - pipeline/comparison
+    params:
+      - comparison
+      - dataset
+      - cases
+    outs:
+      - data/comparison/params/vae.yaml:
+          cache: false
+      - data/comparison/params/vae_aug.yaml:
+          cache: false
+      - data/comparison/params/droniou.yaml:
+          cache: false
+      - data/comparison/params/droniou_aug.yaml:
+          cache: false
+      - data/comparison/params/ffnets.yaml:
+          cache: false
+      - data/comparison/params/ffnets_mean.yaml:
+          cache: false
+      - data/comparison/params/poe.yaml:
+          cache: false
+      - data/comparison/params/mopoe.yaml:
+          cache: false
+      - data/comparison/params/complete.yaml:
+          cache: false
+      - data/comparison/params/augmented.yaml:
+          cache: false
+  comparison_dataset:
+    foreach: [complete, augmented]
+    do:
+      cmd: python -m pipeline dataset --params data/comparison/params/${item}.yaml --frames data/processed/frames.parquet --out-dir data/comparison/${item}
+      deps:
+        - data/comparison/params/${item}.yaml
+        - data/processed/frames.parquet
+        - pipeline/dataset/build.py
+        - pipeline/dataset/frames.py
+        - pipeline/dataset/normalisation.py
+        - pipeline/dataset/tables.py
+        - pipeline/dataset/prepare.py
+      outs:
+        - data/comparison/${item}/train.parquet
+        - data/comparison/${item}/test.parquet
+        - data/comparison/${item}/normalisation.json
+  comparison_train:
+    foreach:
+      vae: {data: complete}
+      vae_aug: {data: augmented}
+      droniou: {data: complete}
+      droniou_aug: {data: augmented}
+      ffnets: {data: complete}
+      ffnets_mean: {data: complete}
+      poe: {data: augmented}
+      mopoe: {data: augmented}
+    do:
+      cmd: >-
+        python -m pipeline train --params data/comparison/params/${key}.yaml
+        --train data/comparison/${item.data}/train.parquet --test data/processed/test.parquet
+        --out-dir models/comparison/${key} --live-dir reports/comparison/${key}/dvclive
+      deps:
+        - data/comparison/params/${key}.yaml
+        - data/comparison/${item.data}/train.parquet
+        - data/processed/test.parquet
+        - pipeline/models
+        - pipeline/training
+      outs:
+        - models/comparison/${key}
+        - reports/comparison/${key}/dvclive:
+            cache: false
+  comparison_evaluate:
+    foreach: [vae, vae_aug, droniou, droniou_aug, ffnets, ffnets_mean, poe, mopoe]
+    do:
+      cmd: >-
+        python -m pipeline evaluate --params data/comparison/params/${item}.yaml --test data/processed/test.parquet
+        --normalisation data/processed/normalisation.json --models models/comparison/${item}
+        --metrics reports/comparison/${item}/metrics.json --table reports/comparison/${item}/table.md
+      deps:
+        - data/comparison/params/${item}.yaml
+        - data/processed/test.parquet
+        - data/processed/normalisation.json
+        - models/comparison/${item}
+        - pipeline/evaluation
+      metrics:
+        - reports/comparison/${item}/metrics.json:
+            cache: false
+      outs:
+        - reports/comparison/${item}/table.md:
+            cache: false
+  comparison:
+    cmd: >-
+      python -m pipeline compare --title "Comparison on the simulated data (paper's numbers: real iCub)"
+      --model mvae=reports/metrics/reconstruction.json
+      --model vae=reports/comparison/vae/metrics.json
+      --model vae_aug=reports/comparison/vae_aug/metrics.json
+      --model droniou=reports/comparison/droniou/metrics.json
+      --model droniou_aug=reports/comparison/droniou_aug/metrics.json
+      --model ffnets=reports/comparison/ffnets/metrics.json
+      --model ffnets_mean=reports/comparison/ffnets_mean/metrics.json
+      --model poe=reports/comparison/poe/metrics.json
+      --model mopoe=reports/comparison/mopoe/metrics.json
+      --out reports/tables/comparison.md --json reports/metrics/comparison.json --chart reports/comparison/comparison.svg
+    deps:
+      - reports/metrics/reconstruction.json
+      - reports/comparison/vae/metrics.json
+      - reports/comparison/vae_aug/metrics.json
+      - reports/comparison/droniou/metrics.json
+      - reports/comparison/droniou_aug/metrics.json
+      - reports/comparison/ffnets/metrics.json
+      - reports/comparison/ffnets_mean/metrics.json
+      - reports/comparison/poe/metrics.json
+      - reports/comparison/mopoe/metrics.json
+      - pipeline/evaluation/compare.py
+    metrics:
+      - reports/metrics/comparison.json:
+          cache: false
+    outs:
+      - reports/tables/comparison.md:
+          cache: false
+      - reports/comparison/comparison.svg:
+          cache: false
 
 plots:
   - training_loss:

@@ -27,6 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "predict": ("pipeline.evaluation.predict", "one- and multi-step prediction of own and others' visual trajectories from vision only"),
     "summarise": ("pipeline.evaluation.summary", "the paper's Table 3 (accuracy summary) from the metrics files"),
     "imitate": ("pipeline.control.imitate", "the model and a Cartesian baseline imitate visual trajectories in the simulator"),
+    "comparison-params": ("pipeline.comparison.recipe", "a comparison model's params file for the simulated data"),
     "compare": ("pipeline.evaluation.compare", "Table 4 (forward / inverse / imitation) of several models' metrics, the paper's numbers beside"),
     "record": ("pipeline.report.record", "a rerun recording (.rrd) of reconstruction, prediction, imitation or tracking"),
     "report": ("pipeline.report.stage", "the paper's figures (PNG) and the one-page report reports/README.md"),

@@ -160,13 +160,3 @@ def run(args) -> int:
         log.info("wrote %s (train: %s)", dest, {k: out["train"].get(k) for k in ("seeds", "epochs")}
                  if name in dict(recipes) else f"cases {out['dataset']['cases']}")
     return 0
-
-
-if __name__ == "__main__":  # until `comparison-params` is registered in pipeline/cli.py
-    import sys
-
-    from pipeline import cli
-
-    cli.COMMANDS.setdefault("comparison-params", ("pipeline.comparison.recipe",
-                                                  "a comparison model's params file for the simulated data"))
-    sys.exit(cli.main(["comparison-params", *sys.argv[1:]]))

@@ -99,7 +99,7 @@ def run(args) -> int:
                 bar.update(counter.value - bar.n)
         else:
             with ctx.Pool(jobs, initializer=_init_worker, initargs=(counter,)) as pool:
-                pending = pool.starmap_async(train_one, todo)
+                pending = pool.starmap_async(train_one, todo, chunksize=1)  # one seed per task: no worker idles at the end
                 while not pending.ready():
                     pending.wait(0.5)
                     bar.update(counter.value - bar.n)

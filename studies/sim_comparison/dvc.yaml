@@ -21,7 +21,7 @@ vars:
 stages:
   params:
     cmd: >-
-      python -m pipeline.comparison.recipe --params ../../params.yaml --comparison params.yaml --out-dir runs/params
+      python -m pipeline comparison-params --params ../../params.yaml --comparison params.yaml --out-dir runs/params
       --recipe mvae=../../params.yaml
       --recipe vae=../icub2019/comparison/vae.yaml
       --recipe vae_aug=../icub2019/comparison/vae_aug.yaml

@@ -83,5 +83,6 @@ def test_the_comparison_params_load(path):
     assert len(prm.train.seeds) == 10 and prm.train.jobs == 2
     complete_only = prm.train_cases == ["complete"]
     assert complete_only or len(prm.train_cases) == 4
-    # the same samples seen by every model: epochs x training rows is one budget
-    assert prm.train.epochs * (1 if complete_only else 4) == 800
+    # the four-case models see each sample 4 x 200 times; the complete-only ones converge by
+    # 400 epochs (docs/comparison.md: measured against 800)
+    assert prm.train.epochs == (400 if complete_only else 200)
