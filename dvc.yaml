@@ -387,6 +387,47 @@ stages:
           cache: false
       - reports/comparison/comparison.svg:
           cache: false
+  report:
+    cmd: >-
+      python -m pipeline report --params params.yaml --out reports/README.md --figures reports/figures
+      --test data/processed/test.parquet --model models/mvae.pt --normalisation data/processed/normalisation.json
+      --reconstruction reports/metrics/reconstruction.json --reconstruction-table reports/tables/reconstruction.md
+      --summary-table reports/tables/summary.md --comparison-table reports/tables/comparison.md
+      --comparison reports/metrics/comparison.json --tracking reports/metrics/tracking.json
+      --tracking-others reports/metrics/tracking_piano_human.json reports/metrics/tracking_free_motion.json
+      --prediction reports/metrics/prediction.json --one-step reports/predictions/one_step.parquet
+      --multi-step reports/predictions/multi_step.parquet --imitation reports/metrics/imitation.json
+      --trajectories reports/imitation/trajectories.parquet --dvclive dvclive/seed_0 --recordings reports/recordings
+    deps:
+      - pipeline/report
+      - data/processed/test.parquet
+      - data/processed/normalisation.json
+      - models/mvae.pt
+      - reports/metrics/reconstruction.json
+      - reports/tables/reconstruction.md
+      - reports/tables/summary.md
+      - reports/tables/comparison.md
+      - reports/metrics/comparison.json
+      - reports/metrics/tracking.json
+      - reports/metrics/tracking_piano_human.json
+      - reports/metrics/tracking_free_motion.json
+      - reports/metrics/prediction.json
+      - reports/predictions
+      - reports/metrics/imitation.json
+      - reports/imitation
+      - dvclive
+      - reports/recordings/reconstruction.rrd
+      - reports/recordings/tracking.rrd
+      - reports/recordings/prediction.rrd
+      - reports/recordings/imitation.rrd
+    params:
+      - cases
+      - report
+    outs:
+      - reports/README.md:
+          cache: false
+      - reports/figures:
+          cache: false
 
 plots:
   - training_loss:
