@@ -9,8 +9,9 @@ stages:
     outs:
       - data/raw/babbling.mcap
   observe:
-    cmd: python -m pipeline observe --params params.yaml --out-dir data/raw/others
+    cmd: python -m pipeline observe --params params.yaml --babbling data/raw/babbling.mcap --out-dir data/raw/others
     deps:
+      - data/raw/babbling.mcap  # where the robot's hand is when it presses each key: the pianist presses there
       - pipeline/capture/observe.py
       - pipeline/capture/record.py
       - pipeline/capture/mcap_io.py
