@@ -20,7 +20,6 @@ give the same bytes.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import logging
 import math
@@ -39,6 +38,7 @@ from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, 
 from pipeline.capture.reading import iter_messages
 from pipeline.capture.render_worker import snapshot
 from pipeline.errors import DataError, ParamError
+from pipeline.io import sha256
 from pipeline.params import from_dict, load_yaml, require
 from pipeline.simulation import others, piano
 from pipeline.simulation.others import FreeMotionConfig, PianoHumanConfig
@@ -207,15 +207,7 @@ def load_reference(cfg: ObserveConfig, babble: BabbleConfig, babbling, source: s
     reference = robot_press_points(babbling, cfg.piano_human.reference_press)
     points = press_points_for(cfg, reference, babbling, source)
     check_reach(cfg, babble, points, source)
-    return {"points": points, "reference": reference, "path": str(babbling), "sha256": _sha256(babbling)}
-
-
-def _sha256(path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+    return {"points": points, "reference": reference, "path": str(babbling), "sha256": sha256(babbling)}
 
 
 # --- capture ----------------------------------------------------------------------------
