@@ -22,7 +22,6 @@ from pipeline.report import inputs as I  # noqa: E402
 
 TRUE, MEAN, BAND = "black", "tab:blue", "tab:blue"
 CASE_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red")
-CONTROLLER = {"model": ("tab:green", "learned model"), "cartesian": ("goldenrod", "Cartesian controller")}
 TARGET = "0.45"
 WIDTH, HEIGHT = 320, 240
 
@@ -128,6 +127,12 @@ def others(path, one: pd.DataFrame, sources, window: int = 160, dpi: int = 110) 
     return _save(fig, path, dpi)
 
 
+def controller_style(name) -> dict:
+    """Line colour, label and style of an imitation controller (inputs.CONTROLLERS); references dashed."""
+    return {"color": tuple(c / 255 for c in I.controller_colour(name)), "label": I.controller_label(name),
+            "ls": "--" if str(name) in I.REFERENCES else "-"}
+
+
 def _runs(traj: pd.DataFrame):
     targets = list(dict.fromkeys(traj["target"].astype(str)))
     return targets, {t: {c: g.sort_values("step") for c, g in traj[traj["target"].astype(str) == t].groupby("controller")}
@@ -143,8 +148,7 @@ def imitation_image(path, traj: pd.DataFrame, dpi: int = 110) -> Path:
             first = max(runs[t].values(), key=len)  # the longest run holds the whole target
             ax.plot(first[f"target.v.{x}"], first[f"target.v.{y}"], color=TARGET, lw=2.2, label="target")
             for ctrl, g in runs[t].items():
-                colour, label = CONTROLLER.get(str(ctrl), ("tab:purple", str(ctrl)))
-                ax.plot(g[f"v.{x}"], g[f"v.{y}"], color=colour, lw=1.2, label=label)
+                ax.plot(g[f"v.{x}"], g[f"v.{y}"], lw=1.2, **controller_style(ctrl))
             ax.set_xlim(0, WIDTH)
             ax.set_ylim(HEIGHT, 0)  # image rows grow downwards
             ax.set_aspect("equal")
@@ -156,7 +160,7 @@ def imitation_image(path, traj: pd.DataFrame, dpi: int = 110) -> Path:
 
 
 def imitation_profiles(path, traj: pd.DataFrame, dpi: int = 110) -> Path:
-    """x and y against time, left eye and right eye: target, model, Cartesian; a row per target."""
+    """x and y against time, left eye and right eye: the target and each controller; a row per target."""
     targets, runs = _runs(traj)
     fig, axes = plt.subplots(len(targets), 4, figsize=(14, 2.6 * len(targets)), squeeze=False)
     for row, t in zip(axes, targets):
@@ -164,8 +168,7 @@ def imitation_profiles(path, traj: pd.DataFrame, dpi: int = 110) -> Path:
             first = max(runs[t].values(), key=len)  # the longest run holds the whole target
             ax.plot(first["time"], first[f"target.v.{v}"], color=TARGET, lw=2.2, label="target")
             for ctrl, g in runs[t].items():
-                colour, label = CONTROLLER.get(str(ctrl), ("tab:purple", str(ctrl)))
-                ax.plot(g["time"], g[f"v.{v}"], color=colour, lw=1.2, label=label)
+                ax.plot(g["time"], g[f"v.{v}"], lw=1.2, **controller_style(ctrl))
             ax.set_title(f"{t}: {v} (px)", fontsize=9)
             ax.tick_params(labelsize=7)
     for ax in axes[-1]:

@@ -34,6 +34,27 @@ IMITATION = ["target", "controller", "step", "time", *[f"target.v.{v}" for v in 
 NOTES = ["target", "controller", "time", "note", "velocity"]
 FRAMES = ["sample", *[f"v.{v}" for v in V], *[f"v_true.{v}" for v in V]]
 
+# The imitation controllers as `imitate` names them (pipeline/control/imitate.py) -> (RGB, label),
+# for the figures, the recordings and the page: the model in the loop; the paper's baseline, the
+# iCub Cartesian controller placing its end-effector (palm) frame at the triangulated target; and
+# the oracle reference that places the hand-mesh centre, the tracked point (docs/imitation.md).
+CONTROLLERS = {
+    "model": ((44, 160, 44), "model (MVAE loop)"),
+    "cartesian": ((230, 171, 2), "Cartesian (end-effector)"),
+    "cartesian_hand_centre": ((148, 103, 189), "oracle: Cartesian on the hand centre"),
+}
+OTHER_CONTROLLER = (140, 86, 75)  # any other controller: its own name, in brown
+REFERENCES = ("cartesian_hand_centre",)  # drawn dashed: a reference, not a contender
+
+
+def controller_colour(name) -> tuple[int, int, int]:
+    return CONTROLLERS.get(str(name), (OTHER_CONTROLLER, ""))[0]
+
+
+def controller_label(name) -> str:
+    """The readable name of an imitation controller (its own name if it is not a known one)."""
+    return CONTROLLERS.get(str(name), (None, str(name)))[1]
+
 
 def _read(path, columns, kind) -> pd.DataFrame:
     df, _ = read_table(path, columns, kind)

@@ -137,7 +137,7 @@ def imitation_table(m: dict, path) -> list[str]:
             n = s.get("notes")
             notes = (f"{n.get('matched', '-')} of {len(n.get('demonstrated', []))} (played {len(n.get('played', []))})"
                      if n else "-")
-            lines.append(f"| {target} | {ctrl} | {f2(s['mse_percent'], 3)} | {f2(s.get('px_mean'))} | "
+            lines.append(f"| {target} | {I.controller_label(ctrl)} | {f2(s['mse_percent'], 3)} | {f2(s.get('px_mean'))} | "
                          f"{s.get('steps', '-')} | {notes} | {paper.get(target, {}).get(ctrl, '-')} |")
     return lines
 

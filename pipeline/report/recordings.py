@@ -46,7 +46,6 @@ STYLE = {  # series -> (colour, width)
     "upper": ([158, 202, 225], 0.8), "lower": ([158, 202, 225], 0.8),
     "target": ([128, 128, 128], 1.5), "executed": ([44, 160, 44], 1.5),
 }
-CONTROLLER_COLOURS = {"model": [44, 160, 44], "cartesian": [230, 171, 2]}
 TARGET_COLOUR = [110, 110, 110]
 
 
@@ -237,14 +236,15 @@ def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links,
         for r, ((target, ctrl), g) in enumerate(tqdm(runs, desc="imitation.rrd", unit="run")):
             steps = g["step"].to_numpy(np.int64)
             idx = {"step": steps, "time": g["time"].to_numpy(float)}
-            colour = CONTROLLER_COLOURS.get(str(ctrl), [148, 103, 189])
+            colour = list(I.controller_colour(ctrl))
+            label = I.controller_label(ctrl)
             base = f"imitation/{target}/{ctrl}"
             for v in I.V:
                 _style(rec, f"{base}/v/{v}/target", "target")
                 _scalars(rec, f"{base}/v/{v}/target", idx, g[f"target.v.{v}"].to_numpy(float))
-                rec.log(f"{base}/v/{v}/executed", rr.SeriesLines(colors=[colour], names=[f"{ctrl} executed"]), static=True)
+                rec.log(f"{base}/v/{v}/executed", rr.SeriesLines(colors=[colour], names=[f"{label} executed"]), static=True)
                 _scalars(rec, f"{base}/v/{v}/executed", idx, g[f"v.{v}"].to_numpy(float))
-                rec.log(f"{base}/v/{v}/true", rr.SeriesLines(colors=[colour], widths=[0.7], names=[f"{ctrl} true"]), static=True)
+                rec.log(f"{base}/v/{v}/true", rr.SeriesLines(colors=[colour], widths=[0.7], names=[f"{label} true"]), static=True)
                 _scalars(rec, f"{base}/v/{v}/true", idx, g[f"v_true.{v}"].to_numpy(float))
             for eye, (x, y) in I.EYES.items():
                 img = f"imitation/{target}/{eye}"
@@ -285,7 +285,7 @@ def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links,
                 for _, row in n.sort_values("time").iterrows():
                     rec.set_time("step", sequence=_step_of(times, steps, float(row["time"])))
                     rec.set_time("time", duration=float(row["time"]))
-                    rec.log(f"{base}/keys", rr.TextLog(f"{ctrl}: note {int(row['note'])} (velocity {float(row['velocity']):g})"))
+                    rec.log(f"{base}/keys", rr.TextLog(f"{label}: note {int(row['note'])} (velocity {float(row['velocity']):g})"))
 
     tabs = []
     for target in targets:

@@ -193,19 +193,26 @@ def build(args, cfg) -> tuple[str, list[Path], dict]:
         b = I.get(im, args.imitation, "targets").get("babbling", {})
         if "model" in b and "cartesian" in b:
             pi = im.get("paper", {}).get("babbling", {})
-            s.body += [f"The robot follows a target trajectory in its eyes: on held-out babbling targets the learned model's hand is on average "
-                       f"{PG.f2(b['model'].get('px_mean'))} px from the target per eye (MSE% "
-                       f"{PG.f2(b['model'].get('mse_percent'), 3)}, paper {pi.get('model', '-')}), the Cartesian "
-                       f"controller {PG.f2(b['cartesian'].get('px_mean'))} px (MSE% {PG.f2(b['cartesian'].get('mse_percent'), 3)}, "
-                       f"paper {pi.get('cartesian', '-')}).", ""]
+            oracle = b.get("cartesian_hand_centre")
+            s.body += [f"The robot follows a target trajectory in its eyes. On held-out babbling targets the model "
+                       f"(MVAE loop) keeps its hand on average {PG.f2(b['model'].get('px_mean'))} px from the target per "
+                       f"eye (MSE% {PG.f2(b['model'].get('mse_percent'), 3)}, paper {pi.get('model', '-')}); the paper's "
+                       f"baseline, the Cartesian controller placing its end-effector (palm) frame at the triangulated "
+                       f"target, {PG.f2(b['cartesian'].get('px_mean'))} px (MSE% "
+                       f"{PG.f2(b['cartesian'].get('mse_percent'), 3)}, paper {pi.get('cartesian', '-')})."
+                       + (f" As a reference, not a contender, an oracle Cartesian controller that places the hand centre "
+                          f"itself (the tracked point, which the robot cannot know; docs/imitation.md): "
+                          f"{PG.f2(oracle.get('px_mean'))} px (MSE% {PG.f2(oracle.get('mse_percent'), 3)})."
+                          if isinstance(oracle, dict) else ""), ""]
         s.body += [f"From [`{page.rel(args.imitation)}`]({page.rel(args.imitation)}):", "", *PG.imitation_table(im, args.imitation), ""]
         s.links.append(Path(args.imitation))
     if traj is None:
         page.missing(s, "Imitation figures", why_t)
     else:
         path = _timed(times, "imitation_image", FIG.imitation_image, figdir / "imitation_image.png", traj, cfg.dpi)
-        page.figure(s, path, "imitation, image plane", "The target (grey), the learned model (green) and the Cartesian "
-                    "controller (yellow) in the left and the right eye's image, a row per target.")
+        page.figure(s, path, "imitation, image plane", "The target (grey), the model (MVAE loop, green), the Cartesian "
+                    "baseline on the end-effector (yellow) and the oracle reference, Cartesian on the hand centre "
+                    "(purple, dashed), in the left and the right eye's image, a row per target.")
         path = _timed(times, "imitation_profiles", FIG.imitation_profiles, figdir / "imitation_profiles.png", traj, cfg.dpi)
         page.figure(s, path, "imitation, x / y profiles", "The same runs as x and y against time: the left eye as in the "
                     "paper's figure, the right eye beside it.")

@@ -30,7 +30,8 @@ def tracking_metrics() -> dict:
 def imitation_metrics() -> dict:
     notes = {"demonstrated": [60, 62], "played": [60], "matched": 1, "precision": 1.0, "recall": 0.5}
     return {"targets": {"babbling": {"model": {"mse_percent": 0.321, "px_mean": 5.43, "steps": 8},
-                                     "cartesian": {"mse_percent": 0.987, "px_mean": 9.01, "steps": 8}},
+                                     "cartesian": {"mse_percent": 0.987, "px_mean": 9.01, "steps": 8},
+                                     "cartesian_hand_centre": {"mse_percent": 0.111, "px_mean": 2.22, "steps": 8}},
                         "piano_human": {"model": {"mse_percent": 0.2, "px_mean": 4.0, "steps": 4, "notes": notes}}},
             "paper": {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13}}}
 
@@ -136,7 +137,14 @@ def test_numbers_on_the_page_are_read_from_the_metrics(inputs, built):
     assert f"| piano_human | 1 (one step) | {pred['others']['piano_human']['one_step']['mse_percent']:.3f} |" in text
     rec = json.loads((inputs["paths"]["metrics"] / "reconstruction.json").read_text())
     assert f"joints with MSE% {rec['scores']['all']['summary']['reconstruction_complete.q']['median']:.2f}" in text
-    assert "| babbling | cartesian | 0.987 | 9.01 | 8 | - | 1.07 |" in text
+    assert "| babbling | Cartesian (end-effector) | 0.987 | 9.01 | 8 | - | 1.07 |" in text
+    assert "| babbling | model (MVAE loop) | 0.321 | 5.43 | 8 | - | 0.48 |" in text
+    assert "| babbling | oracle: Cartesian on the hand centre | 0.111 | 2.22 | 8 | - | - |" in text
+    imitation = text.split("## Imitation")[1].split("\n## ")[0]
+    assert "the model (MVAE loop) keeps its hand on average 5.43 px" in imitation
+    assert "the paper's baseline, the Cartesian controller placing its end-effector (palm) frame" in imitation
+    assert "9.01 px (MSE% 0.987, paper 1.07)" in imitation
+    assert "As a reference, not a contender, an oracle Cartesian controller" in imitation and "2.22 px" in imitation
     assert "| left | 8 | 0.0 % | 0.25 | 0.50 | 0.75 | 4.00 | 1 |" in text
     # the embedded tables keep their rows, headings pushed below the page's
     assert "| q | " in text and "\n# " not in text.split("\n", 1)[1]
