@@ -1,37 +1,55 @@
-"""A real plant (PyBullet scene, eyes, trackers) and a small MVAE trained in seconds on a
-short babbling run in that plant, shared by the control tests.
+"""A real plant (PyBullet scene, eyes, trackers) and two real MVAEs trained here, shared by the
+control tests.
 
-The small model is a real model with the real interface, good enough for the loop's
-plumbing (inputs, outputs, saturation, bad targets), not as a controller: trained on tens of
-seconds of babbling it does not track (measured: it drifts off even on its own training
-trajectories). The test that the model moves the hand towards a target uses the workspace
-model (models/mvae.pt, 4000 samples), and skips when it is absent."""
+The small model, trained in seconds on 30 s of babbling in the plant (tracked v), is good
+enough for the loop's plumbing (inputs, outputs, saturation, bad targets), not as a controller:
+it does not track (measured: it drifts off even on its own training trajectories).
+
+The steering model is trained in the test session, so that the tests that the loop moves the hand
+towards a target run everywhere (a fresh clone has no models/mvae.pt): a physics-only babbling of
+STEER_SAMPLES samples in the real scene (Babbler + clip_to_limits, as pipeline/capture/record.py
+does, but not rendered: v is the exact projection of the hand centre in both eyes, the tracker's
+target; the tests are about the control loop, not the tracker), the dataset's pairs and
+normalisation, the augmentation with params.yaml's training cases, params.yaml's model and train
+recipe with a shorter, faster schedule (STEER_TRAIN). Measured: ~15 s of babbling and ~30 s of
+training on one thread (2 shared cores).
+"""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from pipeline import layout
-from pipeline.capture.babbling import Babbler
+from pipeline import layout, params as P
+from pipeline.capture.babbling import Babbler, clip_to_limits
 from pipeline.capture.config import from_dict as babble_from_dict
+from pipeline.capture.record import scene_config
 from pipeline.control.config import ImitateConfig
 from pipeline.control.plant import Plant
+from pipeline.dataset.build import config_from, pairs
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.prepare import augment
 from pipeline.models import build_model
 from pipeline.models.inference import frozen
 from pipeline.params import Train
 from pipeline.perception.config import TrackConfig
+from pipeline.simulation.cameras import EYES
+from pipeline.simulation.robot import SPEED_LIMIT_DEG_S
+from pipeline.simulation.scene import Scene
+from pipeline.simulation.touch import hand_centre
 from pipeline.training.loop import fit
 
 ROOT = Path(__file__).resolve().parents[2]
-MODEL = ROOT / "models" / "mvae.pt"
-NORMALISATION = ROOT / "data" / "processed" / "normalisation.json"
 BABBLE_SAMPLES = 120  # 30 s of babbling at 4 Hz
+STEER_SAMPLES = 3000  # 12.5 min of babbling at 4 Hz, physics only
+# params.yaml's train recipe with a short schedule of larger, faster batches. Measured on
+# test_loop's targets (GOAL 33 px from the start): this gets the hand to 5 px on the path and to 2 px
+# when GOAL is held; 100 epochs at batch 128 stall at ~12-15 px; 60 at batch 64 barely move.
+STEER_TRAIN = {"epochs": 220, "batch_size": 512, "lr": 0.008, "threads": 1}
 CASES = {"complete": ["q_t", "q_prev", "v_t", "v_prev", "p_t", "p_prev", "s_t", "s_prev", "u_t", "u_prev"],
          "previous_only": ["q_prev", "v_prev", "p_prev", "s_prev", "u_prev"],
          "imitation": ["q_prev", "v_t", "v_prev"], "vision_only": ["v_t", "v_prev"]}
@@ -69,15 +87,57 @@ def babble_in(plant, samples: int, seed: int = 0) -> dict:
     return {"q": np.array(q), "v": np.array(v), "u": np.array(u)}
 
 
-@pytest.fixture(scope="session")
-def workspace_model():
-    """(frozen net, Normalisation) of the pipeline's trained model; skips if it is absent."""
-    from pipeline.models import load_checkpoint
+def physics_babble(babble, eyes, samples: int, highest_note: int) -> dict:
+    """Babbling in a fresh physics Scene, as the capture runs it (u_k computed and sent at t_k,
+    updated at control_rate, clipped to the joint box and the speed limit), without rendering:
+    per sample q, the exact pixels of the hand centre in both eyes (v), touch and sound in the
+    layout's units (p, s) and the first command sent (u)."""
+    cfg = babble
+    scene = Scene(scene_config(cfg))
+    try:
+        babbler = Babbler(cfg.u_max, cfg.cycle_length, np.random.default_rng(cfg.seed))
+        limits = np.array([cfg.joint_limits[j] for j in layout.JOINTS], dtype=float)
+        dt = 1.0 / cfg.control_rate
+        speed = min(SPEED_LIMIT_DEG_S.values())
+        point = hand_centre()
+        out = {k: [] for k in ("q", "v", "p", "s", "u")}
+        control = 0
+        for _ in range(samples):
+            q, _ = scene.arm_state()
+            pos, rot = scene.robot.link_pose(scene.robot.hand)
+            hand = pos + rot @ point
+            out["v"].append([c for eye in EYES for c in eyes[eye].project(hand)[:2]])
+            out["p"].append([1.0 if scene.skin.read()["touch"] else -1.0])
+            sounding = [n for n, on in zip(scene.piano.notes, scene.piano.sounding) if on]
+            out["s"].append([max(sounding) / highest_note if sounding else -1.0])
+            for c in range(cfg.controls_per_sample):
+                qc = q if c == 0 else scene.arm_state()[0]
+                u, _ = clip_to_limits(babbler.command(control * dt), qc, limits, dt, speed)
+                if c == 0:
+                    out["u"].append(u)
+                scene.set_arm_velocity(u)
+                control += 1
+                for _ in range(cfg.steps_per_control):
+                    scene.step()
+            out["q"].append(q)
+    finally:
+        scene.close()
+    return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
-    if not (MODEL.exists() and NORMALISATION.exists()):
-        pytest.skip(f"{MODEL} or {NORMALISATION} absent (run the pipeline: dvc repro train)")
-    model, _ = load_checkpoint(MODEL)
-    return frozen(model), Normalisation.load(NORMALISATION)
+
+@pytest.fixture(scope="session")
+def steering_model(plant, babble):
+    """(frozen net, Normalisation) of an MVAE that steers: params.yaml's model, cases and train
+    recipe (STEER_TRAIN's schedule) on a physics-only babbling of STEER_SAMPLES samples."""
+    prm = P.load(ROOT / "params.yaml")
+    sig = physics_babble(babble, plant.eyes, STEER_SAMPLES, config_from(prm).highest_note)
+    y = pairs(sig, np.arange(1, STEER_SAMPLES))
+    assert np.all(np.isfinite(y))
+    norm = Normalisation.fit(y)
+    inputs, targets, _ = augment(norm.normalise(y), {n: prm.case_masks[n] for n in prm.train_cases})
+    model = build_model(prm.model, prm.source, seed=0)
+    fit(model, inputs, targets, dataclasses.replace(prm.train, **STEER_TRAIN), seed=0)
+    return frozen(model), norm
 
 
 @pytest.fixture(scope="session")

@@ -41,31 +41,55 @@ def px_distance(a, b):
     return float((np.hypot(d[0], d[1]) + np.hypot(d[2], d[3])) / 2)
 
 
-def test_the_model_moves_the_hand_towards_a_reachable_target(plant, workspace_model, goal_v, imitate_cfg):
-    """A reachable path from the start to GOAL, one step per sample (the robot's own views at
-    poses on the way), then GOAL held: the hand follows and the distance to GOAL shrinks."""
-    net, norm = workspace_model
+def path_target(plant):
+    """A reachable path from START to GOAL, one step per sample (the robot's own views at poses
+    on the way), then GOAL held for two steps."""
     path = [plant.place(START + (GOAL - START) * a).v for a in np.linspace(0, 1, 7)]
-    target = Target("path", "babbling", np.arange(9), np.arange(9) / 4, np.array(path + [path[-1]] * 2), START, "t")
-    ctrl = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls)
-    run = run_target(plant, ctrl, target, imitate_cfg)
+    return Target("path", "babbling", np.arange(9), np.arange(9) / 4, np.array(path + [path[-1]] * 2), START, "t")
+
+
+def steering(plant, steering_model, imitate_cfg, gain=1.0):
+    """The steering model in the loop (gain: the command's, 1 as in the pipeline), on the path
+    and on GOAL held from the start: (d0, distances to GOAL on the path, the path's tracking
+    errors, distances to GOAL when it is held from the start)."""
+    net, norm = steering_model
+    goal_v = plant.place(GOAL).v
+    ctrl = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls, gain=gain)
+    run = run_target(plant, ctrl, path_target(plant), imitate_cfg)
     assert [r["status"] for r in run.rows] == ["ok"] * 8
-    dist = [px_distance(r["v"], goal_v) for r in run.rows]
-    d0 = px_distance(path[0], goal_v)
-    assert d0 > 20  # the goal is well away from the start
-    assert all(b < a for a, b in zip([d0] + dist[:5], dist[:6])), (d0, dist)  # closer at every step on the way
-    assert dist[-1] < 0.25 * d0, (d0, dist)
-    err = [px_distance(r["v"], r["target"]) for r in run.rows]
-    assert max(err) < 8.0, err  # on the path all along
-
-
-def test_the_model_moves_the_hand_towards_a_held_target(plant, workspace_model, goal_v, imitate_cfg):
-    net, norm = workspace_model
-    ctrl = ModelController(net, norm, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls)
-    run = run_target(plant, ctrl, constant_target(goal_v, 5), imitate_cfg)
-    dist = [px_distance(r["v"], goal_v) for r in run.rows]
     d0 = px_distance(plant.place(START).v, goal_v)
-    assert dist[0] < d0 and dist[-1] < 0.25 * d0, (d0, dist)
+    dist = [px_distance(r["v"], goal_v) for r in run.rows]
+    err = [px_distance(r["v"], r["target"]) for r in run.rows]
+    held = run_target(plant, ctrl, constant_target(goal_v, 5), imitate_cfg)
+    return d0, dist, err, [px_distance(r["v"], goal_v) for r in held.rows]
+
+
+def check_steers(d0, dist, err, held):
+    """The hand goes where the targets lead: the distance to GOAL shrinks at each of the path's
+    first four steps and to under half of d0 there, gets within a quarter of d0 and ends within
+    a half; the hand stays near the moving target; held from the start, GOAL is reached (a
+    quarter of d0) and kept. Zero commands keep every distance at d0; a flipped sign grows it."""
+    assert d0 > 20  # the goal is well away from the start
+    assert all(b < a for a, b in zip([d0] + dist[:3], dist[:4])), (d0, dist)  # closer at every step on the way
+    assert dist[3] < 0.5 * d0 and min(dist) < 0.25 * d0 and dist[-1] < 0.5 * d0, (d0, dist)
+    assert max(err[:6]) < 0.4 * d0, err  # near the path all along (measured: 7.5 px at most, of 33)
+    assert held[0] < d0 and min(held) < 0.25 * d0 and held[-1] < 0.25 * d0, (d0, held)
+
+
+def test_the_model_moves_the_hand_towards_a_reachable_target(plant, steering_model, imitate_cfg):
+    """On a path from the start to GOAL the hand follows and the distance to GOAL shrinks; with
+    GOAL held from the start, the hand goes there."""
+    check_steers(*steering(plant, steering_model, imitate_cfg))
+
+
+@pytest.mark.parametrize("gain", [0.0, -1.0], ids=["zero_commands", "flipped_sign"])
+def test_a_broken_loop_fails_the_steering_check(plant, steering_model, imitate_cfg, gain):
+    """The steering check can fail: the same model and loop with the command zeroed or its sign
+    flipped does not pass it."""
+    d0, dist, err, held = steering(plant, steering_model, imitate_cfg, gain=gain)
+    with pytest.raises(AssertionError):
+        check_steers(d0, dist, err, held)
+    assert min(dist + held) > 0.9 * d0, (d0, dist, held)  # it never gets near GOAL
 
 
 def test_the_end_effector_baseline_places_the_end_effector_frame_at_a_reachable_target(plant, goal_v, imitate_cfg, kin):
