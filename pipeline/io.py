@@ -8,6 +8,8 @@ import json
 import os
 from pathlib import Path
 
+from pipeline.errors import DataError
+
 
 @contextlib.contextmanager
 def atomic_path(final: str | os.PathLike):
@@ -39,3 +41,14 @@ def sha256(path) -> str:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+def field(data: dict, path, keys: str):
+    """``data['a']['b']`` for keys 'a/b' (split on '/', as metrics keys hold dots:
+    'self/multi_step/50/px_mean'); a missing key is a DataError naming it."""
+    cur = data
+    for k in keys.split("/"):
+        if not isinstance(cur, dict) or k not in cur:
+            raise DataError(path, f"no key '{keys}' (missing '{k}')", column=keys)
+        cur = cur[k]
+    return cur

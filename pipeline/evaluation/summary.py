@@ -14,7 +14,7 @@ import logging
 from pathlib import Path
 
 from pipeline.errors import DataError
-from pipeline.io import write_json, write_text
+from pipeline.io import field, write_json, write_text
 
 log = logging.getLogger(__name__)
 
@@ -52,16 +52,6 @@ def _load(path):
         raise DataError(path, f"not JSON ({exc})") from None
 
 
-def _get(d, path: str, source):
-    """d['a']['b'] for path 'a.b'; a missing key is a DataError naming it."""
-    cur = d
-    for key in path.split("."):
-        if not isinstance(cur, dict) or key not in cur:
-            raise DataError(source, f"no field '{path}'", column=path)
-        cur = cur[key]
-    return cur
-
-
 def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", "")) -> list[dict]:
     """The table's rows: task, measure, paper (MSE%, units), ours (MSE%, units)."""
     out = []
@@ -77,8 +67,8 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
             if reconstruction is None:
                 add(task, name, PAPER[tag][m], None)
                 continue
-            block = _get(reconstruction, "scores.all", rec_src)
-            score = _get(block, "summary", rec_src).get(f"{tag}.{m}")
+            block = field(reconstruction, rec_src, "scores/all")
+            score = field(block, rec_src, "summary").get(f"{tag}.{m}")
             if score is None:
                 raise DataError(rec_src, f"no score '{tag}.{m}' in scores.all.summary", column=f"{tag}.{m}")
             ours = score["median"]
@@ -93,10 +83,10 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
         add(task, "Single step", PAPER["prediction_self"]["one_step"], None)
         add(task, "Multi-step (50 steps)", PAPER["prediction_self"]["multi_step_50"], None)
     else:
-        one = _get(prediction, "self.one_step", pred_src)
+        one = field(prediction, pred_src, "self/one_step")
         add(task, "Single step", PAPER["prediction_self"]["one_step"], one["mse_percent"],
             f"{one['px_mean']:.1f} px")
-        steps = _get(prediction, "self.multi_step", pred_src)
+        steps = field(prediction, pred_src, "self/multi_step")
         scored = [k for k, v in steps.items() if v.get("mse_percent") is not None]
         if not scored:
             raise DataError(pred_src, "self.multi_step has no horizon with scored rows", column="self.multi_step")

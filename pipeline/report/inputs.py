@@ -21,6 +21,7 @@ import pandas as pd
 from pipeline import layout
 from pipeline.dataset.tables import read_table
 from pipeline.errors import DataError
+from pipeline.io import field as get  # noqa: F401 (the readers' lookup, used as I.get)
 
 V = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
 JOINTS = layout.JOINTS
@@ -92,17 +93,6 @@ def metrics(path) -> dict:
     if not isinstance(data, dict):
         raise DataError(path, "expected a JSON object at the top level")
     return data
-
-
-def get(data: dict, path, keys: str):
-    """``data['a']['b']`` for keys 'a/b' (split on '/', as metrics keys hold dots:
-    'self/multi_step/50/px_mean'); a missing key is a DataError naming it."""
-    cur = data
-    for k in keys.split("/"):
-        if not isinstance(cur, dict) or k not in cur:
-            raise DataError(path, f"no key '{keys}' (missing '{k}')", column=keys)
-        cur = cur[k]
-    return cur
 
 
 def optional(path, reader, why: str):
