@@ -13,8 +13,11 @@ stages:
     outs:
       - data/raw/babbling.mcap
   babbling_stats:
-    cmd: python -m pipeline babbling-stats --input data/raw/babbling.mcap --metrics reports/metrics/babbling.json
+    cmd: python -m pipeline babbling-stats --input data/raw/babbling.mcap --frames data/processed/frames.parquet --metrics reports/metrics/babbling.json
     deps:
+      - data/processed/frames.parquet  # the tracked v: the v statistics are of the tracker's output, as the authors'
+      - pipeline/dataset/frames.py
+      - pipeline/dataset/tables.py
       - pipeline/capture/__init__.py
       - pipeline/errors.py
       - pipeline/io.py

@@ -4,9 +4,16 @@ babble:
   sample_rate: 4.0       # Hz, as the paper's dataset (7380 samples in ~30 min)
   control_rate: 40.0     # Hz, velocity command updates
   physics_rate: 240.0    # Hz
-  cycle_length: 4.75     # s, one sine of each joint's velocity per cycle (19 samples): the real robot's lag-1 / lag-5 autocorrelation of u
-  u_max: 6.5             # deg/s, a_j ~ U(-u_max, u_max) per joint per cycle: a joint goes out up to 2 u_max T / pi = 9.8 deg
-  sine: full             # one sine period per cycle (the paper's u = a sin(2 pi t / cycle_length)); half: a half sine
+  cycle_length: 2.5      # s, one half sine of each joint's velocity per cycle (10 samples), as the real robot's recording
+  u_max: 13.0            # deg/s, cap on a cycle's amplitude (out_and_back: a full crossing of a 20-deg box needs 12.6)
+  sine: half             # one half sine per cycle: u = a sin(pi t / cycle_length); full: one period
+  pattern: out_and_back  # cycles go home and out in turn, as the real robot's (docs/simulation.md); random: a ~ U(-u_max, u_max)
+  home:                  # out_and_back: the home posture, per joint a fraction of its box (0 = low limit, 1 = high)
+    shoulder_pitch: 1.0  # arm lowered
+    shoulder_roll: 0.5
+    shoulder_yaw: 0.5
+    elbow: 1.0           # flexed
+  reach: [0.45, 1.0]     # out_and_back: an outward cycle's share of the way from home to the box's far end
   joint_limits:          # deg, babbling range: commands are clipped to it; +-10 deg about the start pose (the robot's ~19 deg per joint)
     shoulder_pitch: [-45.0, -25.0]
     shoulder_roll: [25.0, 45.0]
@@ -16,7 +23,7 @@ babble:
   eye_version: 15.0      # deg to the robot's right
   near_plane: 0.05       # m, past the head shell
   far_plane: 3.0         # m
-  keyboard_position: [-0.40, 0.30, 0.07]  # m, world, centre of the key tops: under the hand's lower swings, the melody's keys C4-G4 in reach
+  keyboard_position: [-0.43, 0.32, 0.028]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
   image_format: png      # png or jpeg
   jpeg_quality: 90

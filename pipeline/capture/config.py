@@ -13,7 +13,7 @@ from pathlib import Path
 
 import yaml
 
-from pipeline.capture.babbling import SINES
+from pipeline.capture.babbling import PATTERNS, SINES
 from pipeline.errors import DataError, ParamError
 from pipeline.io import read_text
 from pipeline.layout import JOINTS
@@ -29,9 +29,14 @@ class BabbleConfig:
     sample_rate: float = 4.0  # Hz: samples (images, joints, touch, ...) per second
     control_rate: float = 40.0  # Hz: velocity command updates per second
     physics_rate: float = 240.0  # Hz: physics steps per second
-    cycle_length: float = 4.75  # s: one babbling cycle (one sine of each joint's velocity)
-    u_max: float = 6.5  # deg/s: the amplitudes a_j are drawn from U(-u_max, u_max)
-    sine: str = "full"  # full: one sine period per cycle (the paper's); half: one half sine
+    cycle_length: float = 2.5  # s: one babbling cycle (one sine of each joint's velocity)
+    u_max: float = 13.0  # deg/s: random: a_j ~ U(-u_max, u_max); out_and_back: |a_j| capped at it
+    sine: str = "half"  # full: one sine period per cycle; half: one half sine (the real robot's)
+    pattern: str = "out_and_back"  # random: the paper's formula; out_and_back: home and out in turn (babbling.py)
+    # out_and_back: home per joint, 0 = its low limit, 1 = its high limit
+    home: dict = field(default_factory=lambda: {"shoulder_pitch": 1.0, "shoulder_roll": 0.5,
+                                                "shoulder_yaw": 0.5, "elbow": 1.0})
+    reach: tuple = (0.45, 1.0)  # out_and_back: an outward cycle's share of the way from home to the box's end
     # babbling range per joint, deg (inside the model's limits): commands are clipped to it
     joint_limits: dict = field(default_factory=lambda: {
         "shoulder_pitch": (-45.0, -25.0), "shoulder_roll": (25.0, 45.0),
@@ -40,7 +45,7 @@ class BabbleConfig:
     eye_version: float = 15.0  # deg to the robot's right
     near_plane: float = 0.05  # m: past the head shell
     far_plane: float = 3.0  # m
-    keyboard_position: tuple = (-0.40, 0.30, 0.07)  # m, world: centre of the key tops
+    keyboard_position: tuple = (-0.43, 0.32, 0.028)  # m, world: centre of the key tops
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
     image_format: str = "png"  # png (lossless) or jpeg
     jpeg_quality: int = 90
@@ -58,6 +63,8 @@ class BabbleConfig:
         d = dataclasses.asdict(self)
         d["joint_limits"] = {j: list(self.joint_limits[j]) for j in JOINTS}
         d["keyboard_position"] = list(self.keyboard_position)
+        d["home"] = {j: self.home[j] for j in JOINTS}
+        d["reach"] = list(self.reach)
         return d
 
 
@@ -119,6 +126,23 @@ def from_dict(raw) -> BabbleConfig:
     if d["sine"] not in SINES:
         raise ParamError(f"{SECTION}.sine", f"expected one of {sorted(SINES)}, got {d['sine']!r}")
     out["sine"] = d["sine"]
+    if d["pattern"] not in PATTERNS:
+        raise ParamError(f"{SECTION}.pattern", f"expected one of {list(PATTERNS)}, got {d['pattern']!r}")
+    out["pattern"] = d["pattern"]
+    if out["pattern"] == "out_and_back" and out["sine"] != "half":
+        raise ParamError(f"{SECTION}.pattern", "out_and_back needs sine: half (a full sine comes back within "
+                         f"its cycle), got sine: {out['sine']}")
+    home = d["home"]
+    if not isinstance(home, dict) or set(home) != set(JOINTS):
+        raise ParamError(f"{SECTION}.home", f"expected a mapping of every joint {list(JOINTS)} to a fraction "
+                         f"of its box in [0, 1], got {home!r}")
+    out["home"] = {j: _number(f"home.{j}", home[j], lo=0.0, hi=1.0) for j in JOINTS}
+    reach = d["reach"]
+    if not isinstance(reach, (list, tuple)) or len(reach) != 2:
+        raise ParamError(f"{SECTION}.reach", f"expected [low, high], shares in [0, 1], got {reach!r}")
+    out["reach"] = tuple(_number(f"reach[{i}]", v, lo=0.0, hi=1.0) for i, v in enumerate(reach))
+    if out["reach"][0] > out["reach"][1]:
+        raise ParamError(f"{SECTION}.reach", f"low ({out['reach'][0]}) must not be above high ({out['reach'][1]})")
     if d["image_format"] not in ("png", "jpeg"):
         raise ParamError(f"{SECTION}.image_format", f"expected 'png' or 'jpeg', got {d['image_format']!r}")
     out["image_format"] = d["image_format"]

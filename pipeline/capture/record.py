@@ -210,7 +210,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
     stats = CaptureStats()
     start = time.perf_counter()
     rng = np.random.default_rng(cfg.seed)
-    babbler = Babbler(cfg.u_max, cfg.cycle_length, rng, cfg.sine)
+    babbler = Babbler.for_config(cfg, rng)
     limits = np.array([cfg.joint_limits[j] for j in JOINTS], dtype=float)
     dt_control = 1.0 / cfg.control_rate
     speed_limit = min(SPEED_LIMIT_DEG_S.values())
@@ -239,8 +239,8 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
             cmd = None
             for c in range(cfg.controls_per_sample):
                 tc = control * dt_control
-                raw = babbler.command(tc)
                 qc = q if c == 0 else scene.arm_state()[0]
+                raw = babbler.command(tc, qc)
                 u, clipped = clip_to_limits(raw, qc, limits, dt_control, speed_limit)
                 clip_counts += clipped
                 if c == 0:

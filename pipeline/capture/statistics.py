@@ -8,7 +8,10 @@ still and of constant velocity. Beside each: the authors' value (constants below
 source) and whether ours lies within the tolerance.
 
 v is the exact projection of the hand centre (the recording's ground truth) in the samples
-where it is in view: the statistics of the babbling itself, before any tracker.
+where it is in view: the statistics of the babbling itself, before any tracker. Given the
+recording's frames table (``--frames``), the v statistics are those of the tracked v instead,
+what the model is trained on and what the authors' values are of (their tracker's output); the
+exact projection's are kept beside.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import numpy as np
 
 from pipeline.errors import DataError
 from pipeline.io import write_json
-from pipeline.layout import JOINTS, VISION
+from pipeline.layout import JOINTS, URDF_JOINTS, VISION
 
 log = logging.getLogger(__name__)
 
@@ -207,6 +210,16 @@ def verdicts(stats: dict) -> dict:
 TOPICS = ("/joint_commands", "/joint_states", "/touch", "/piano/keys", "/ground_truth/hand")
 
 
+def _arm_positions(msg, path) -> list[float]:
+    """The four babbling joints' positions (rad, JOINTS order) of one /joint_states message,
+    which also holds the wrist and the held joints: picked by their URDF names."""
+    by_name = {j.name: j.position for j in msg.joints}
+    missing = [URDF_JOINTS[j] for j in JOINTS if URDF_JOINTS[j] not in by_name]
+    if missing:
+        raise DataError(path, f"a /joint_states message has no joint {', '.join(missing)}", column="/joint_states")
+    return [by_name[URDF_JOINTS[j]] for j in JOINTS]
+
+
 def read_recording(path) -> dict[str, np.ndarray]:
     """u (deg/s, sent), q (deg), v (px, exact projection, NaN out of view), touch, sound."""
     from pipeline.capture.reading import iter_messages
@@ -226,7 +239,7 @@ def read_recording(path) -> dict[str, np.ndarray]:
     if len(times) < 10:
         raise DataError(path, f"{len(times)} complete samples; at least 10 needed")
     u = np.array([rows["/joint_commands"][t]["velocity_deg_s"] for t in times], dtype=float)
-    q = np.degrees([[j.position for j in rows["/joint_states"][t].joints] for t in times])
+    q = np.degrees([_arm_positions(rows["/joint_states"][t], path) for t in times])
     v = np.full((len(times), 4), np.nan)
     for i, t in enumerate(times):
         gt = rows["/ground_truth/hand"][t]
@@ -238,13 +251,37 @@ def read_recording(path) -> dict[str, np.ndarray]:
     return {"u": u, "q": q, "v": v, "touch": touch, "sound": sound}
 
 
-def report(series: dict, source: str) -> dict:
-    checked = verdicts(statistics(series["u"], series["q"], series["v"], series["touch"], series["sound"]))
-    return {"recording": source, "samples": int(len(series["u"])),
-            "v": "exact projection of the hand centre, samples in view",
-            "statistics": checked,
-            "all_in_tolerance": all(e["in_tolerance"] for e in checked.values()),
-            "out_of_tolerance": [k for k, e in checked.items() if not e["in_tolerance"]]}
+V_KEYS = ("autocorrelation_lag1.v", "range.v", "hold_mse_percent.v", "constant_velocity_mse_percent.v")
+
+
+def read_tracked(path, samples: int) -> np.ndarray:
+    """v as tracked (px, N x 4 in VISION order, NaN where lost) from a frames table, row k =
+    sample k of the recording."""
+    from pipeline.dataset import frames as F
+
+    df, _ = F.read(path)
+    if len(df) != samples or not np.array_equal(df["sample"].to_numpy(), np.arange(samples)):
+        raise DataError(path, f"expected the {samples} samples of the recording, one row each, in order; "
+                        f"got {len(df)} rows", column="sample")
+    return df[F.columns("v")].to_numpy(dtype=np.float64)
+
+
+def report(series: dict, source: str, tracked=None, tracked_source: str = "") -> dict:
+    """The statistics and verdicts. ``tracked``: v as the tracker gave it (the frames table),
+    which the v statistics then use, as the authors' values are of their tracker's output; the
+    exact projection's are kept beside, under ``exact_projection``."""
+    exact = verdicts(statistics(series["u"], series["q"], series["v"], series["touch"], series["sound"]))
+    checked = exact
+    doc = {"recording": source, "samples": int(len(series["u"])),
+           "v": "exact projection of the hand centre, samples in view"}
+    if tracked is not None:
+        checked = verdicts(statistics(series["u"], series["q"], tracked, series["touch"], series["sound"]))
+        doc["v"] = f"as tracked ({tracked_source}; NaN where lost), as the authors' values are of their tracker's"
+        doc["exact_projection"] = {k: exact[k] for k in V_KEYS}
+    doc.update({"statistics": checked,
+                "all_in_tolerance": all(e["in_tolerance"] for e in checked.values()),
+                "out_of_tolerance": [k for k, e in checked.items() if not e["in_tolerance"]]})
+    return doc
 
 
 def markdown(doc: dict) -> str:
@@ -263,12 +300,17 @@ def markdown(doc: dict) -> str:
 
 def add_arguments(parser) -> None:
     parser.add_argument("--input", default="data/raw/babbling.mcap", help="babbling recording (MCAP)")
+    parser.add_argument("--frames", default=None,
+                        help="the recording's frames table (track): the v statistics on the tracked v; "
+                             "without it, on the exact projection")
     parser.add_argument("--metrics", default="reports/metrics/babbling.json",
                         help="the statistics, the authors' values and the verdicts (JSON)")
 
 
 def run(args) -> int:
-    doc = report(read_recording(args.input), str(args.input))
+    series = read_recording(args.input)
+    tracked = read_tracked(args.frames, len(series["u"])) if args.frames else None
+    doc = report(series, str(args.input), tracked, str(args.frames))
     write_json(args.metrics, doc)
     print(markdown(doc))
     if not doc["all_in_tolerance"]:

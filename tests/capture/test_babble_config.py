@@ -27,6 +27,13 @@ def test_defaults_and_repo_params_are_valid():
                        "shoulder_yaw": [-15, 35], "elbow": [25, 85], "wrist": [0, 1]}}, "babble.joint_limits.wrist"),
     ({"image_format": "bmp"}, "babble.image_format"),
     ({"keyboard_position": [0, 0]}, "babble.keyboard_position"),
+    ({"pattern": "spiral"}, "babble.pattern"),
+    ({"pattern": "out_and_back", "sine": "full"}, "babble.pattern"),
+    ({"home": {"elbow": 1.0}}, "babble.home"),
+    ({"home": {"shoulder_pitch": 1.5, "shoulder_roll": 0.5, "shoulder_yaw": 0.5, "elbow": 1.0}},
+     "babble.home.shoulder_pitch"),
+    ({"reach": [0.8, 0.2]}, "babble.reach"),
+    ({"reach": [0.5]}, "babble.reach"),
 ])
 def test_bad_params_fail_naming_the_parameter(raw, key):
     with pytest.raises(ParamError) as err:

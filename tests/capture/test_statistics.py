@@ -86,6 +86,11 @@ def test_the_stage_reads_a_capture_and_names_a_bad_file(short_capture, tmp_path,
     assert doc["statistics"]["share.touch"]["value"] == pytest.approx(stats.touch / stats.samples)
     assert doc["statistics"]["autocorrelation_lag1.u"]["authors"] == 0.951
     assert "| autocorrelation_lag1.u | 0.951 |" in capsys.readouterr().out
+    # q is the four babbling joints, as the tracking stage reads them (not the wrist or held joints)
+    from pipeline.capture.statistics import read_recording
+    from pipeline.perception.recording import read_signals
+    assert np.allclose(read_recording(path)["q"], read_signals(path).q_deg, atol=1e-9)
+    assert len(doc["statistics"]["autocorrelation_lag1.q"]["per_channel"]) == 4
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"not an mcap")
     assert main(["babbling-stats", "--input", str(bad), "--metrics", str(tmp_path / "b.json")]) == 2
@@ -107,3 +112,21 @@ def test_the_authors_lag1_figures_on_their_training_file():
     changes = (np.sign(y[:, 20:24]) != np.sign(y[:, 24:28])).mean(0)
     assert np.all((1 / changes > 5.6 * 0.85) & (1 / changes < 5.9 * 1.15))
     assert 0.17 <= (y[:, 16] > 0).mean() <= 0.22 and 0.04 <= (y[:, 18] > -1).mean() <= 0.10
+
+
+def test_the_v_statistics_are_of_the_tracked_v_when_given():
+    n = 400
+    t = np.arange(n)
+    sine = np.sin(2 * np.pi * t / 20)[:, None]
+    series = {"u": np.repeat(sine, 4, 1), "q": np.repeat(sine, 4, 1), "v": 40 * np.repeat(sine, 4, 1),
+              "touch": t % 5 == 0, "sound": t % 10 == 0}
+    jitter = np.random.default_rng(0).normal(0, 2.0, (n, 4))
+    exact = st.report(series, "rec.mcap")
+    tracked = st.report(series, "rec.mcap", series["v"] + jitter, "frames.parquet")
+    assert "exact_projection" not in exact and "frames.parquet" in tracked["v"]
+    # the tracker's jitter: constant velocity is hurt three times as much as holding still
+    e, tr = exact["statistics"], tracked["statistics"]
+    assert tr["constant_velocity_mse_percent.v"]["value"] - e["constant_velocity_mse_percent.v"]["value"] \
+        == pytest.approx(6 * 4.0 / (tr["range.v"]["per_channel"]["x_L"] / 2) ** 2 / 4 * 100, rel=0.25)
+    assert tracked["exact_projection"]["hold_mse_percent.v"] == e["hold_mse_percent.v"]
+    assert tr["autocorrelation_lag1.u"] == e["autocorrelation_lag1.u"]  # only v changes

@@ -84,12 +84,12 @@ def babble_in(plant, samples: int, seed: int = 0) -> dict:
     """Babble in the plant as the capture does (u_k sent at t_k, updated at control_rate);
     q, tracked v and u per sample."""
     rng = np.random.default_rng(seed)
-    babbler = Babbler(plant.babble.u_max, plant.babble.cycle_length, rng, plant.babble.sine)
+    babbler = Babbler.for_config(plant.babble, rng)
     obs = plant.place([-35.0, 35.0, 0.0, 50.0])
     q, v, u = [], [], []
     for k in range(samples):
         t0 = k / plant.babble.sample_rate
-        sent, _ = plant.act(lambda c, qn: babbler.command(t0 + c * plant.dt_control))
+        sent, _ = plant.act(lambda c, qn: babbler.command(t0 + c * plant.dt_control, qn))
         q.append(obs.q), v.append(obs.v), u.append(sent)
         obs = plant.observe()
     return {"q": np.array(q), "v": np.array(v), "u": np.array(u)}
@@ -103,7 +103,7 @@ def physics_babble(babble, eyes, samples: int, highest_note: int) -> dict:
     cfg = babble
     scene = Scene(scene_config(cfg))
     try:
-        babbler = Babbler(cfg.u_max, cfg.cycle_length, np.random.default_rng(cfg.seed), cfg.sine)
+        babbler = Babbler.for_config(cfg, np.random.default_rng(cfg.seed))
         limits = np.array([cfg.joint_limits[j] for j in layout.JOINTS], dtype=float)
         dt = 1.0 / cfg.control_rate
         speed = min(SPEED_LIMIT_DEG_S.values())
@@ -120,7 +120,7 @@ def physics_babble(babble, eyes, samples: int, highest_note: int) -> dict:
             out["s"].append([max(sounding) / highest_note if sounding else -1.0])
             for c in range(cfg.controls_per_sample):
                 qc = q if c == 0 else scene.arm_state()[0]
-                u, _ = clip_to_limits(babbler.command(control * dt), qc, limits, dt, speed)
+                u, _ = clip_to_limits(babbler.command(control * dt, qc), qc, limits, dt, speed)
                 if c == 0:
                     out["u"].append(u)
                 scene.set_arm_velocity(u)
