@@ -23,7 +23,7 @@ babble:
   eye_version: 15.0      # deg to the robot's right
   near_plane: 0.05       # m, past the head shell
   far_plane: 3.0         # m
-  keyboard_position: [-0.43, 0.32, 0.028]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
+  keyboard_position: [-0.33, 0.32, 0.023]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
   image_format: png      # png or jpeg
   jpeg_quality: 90
@@ -145,7 +145,7 @@ observe:
   seed: 0
   agents: [piano_human, free_motion]
   piano_human:           # a person's right arm (simulation/assets/human_arm.urdf) across the keyboard
-    melody: [64, 62, 60, 62, 64, 64, 64, 62, 62, 64, 67, 67]  # MIDI notes asked (E D C D E E E D D E G G)
+    melody: [64, 62, 60, 62, 64, 64, 64, 62, 62, 62, 64, 64]  # MIDI notes asked (E D C D E E E D D D E E): the keys the robot pressed in its babbling
     note_period: 5.0     # s per note: move, wait, press, hold, release, pause
     move_time: 1.4       # s from one key's hover point to the next
     press_time: 0.5      # s down, and again up
@@ -155,8 +155,8 @@ observe:
     jitter: 0.01         # m, per note: hover height; press point along the key (half)
     lead_in: 3.0         # s
     lead_out: 3.0        # s
-    shoulder_position: [-0.70, 0.14, 0.34]  # m, world: the person's right shoulder
-    rest_position: [-0.36, 0.18, 0.10]      # m, world: the fingertip before and after
+    shoulder_position: [-0.73, 0.26, 0.38]  # m, world: the person's right shoulder
+    rest_position: [-0.39, 0.30, 0.14]      # m, world: the fingertip before and after
     pitch_range_deg: [-10.0, 40.0]  # the hand's pitch allowed at a press (knuckles below horizontal)
     yaw_range_deg: [-20.0, 20.0]    # the hand's turn about the vertical allowed (0: fingers towards the robot)
     reference_press: 0.9 # share of key travel: the robot's press bottoms in --babbling = the hand-centre targets
