@@ -8,7 +8,7 @@ from pipeline.capture.config import from_dict
 from pipeline.capture.reading import iter_messages
 from pipeline.capture.record import capture_to
 
-SHORT = {"samples": 60, "seed": 0}  # this seed reaches the keyboard within 15 s
+SHORT = {"samples": 60, "seed": 7}  # this seed presses keys within 15 s (seed 0 only touches)
 
 
 @pytest.fixture(scope="session")

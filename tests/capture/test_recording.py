@@ -83,7 +83,8 @@ def test_tight_limits_clip_the_commands_and_hold_the_joints(tmp_path):
     tight = {"shoulder_pitch": [-37.0, -33.0], "shoulder_roll": [33.0, 37.0],
              "shoulder_yaw": [-2.0, 2.0], "elbow": [48.0, 52.0]}
     path = tmp_path / "tight.mcap"
-    capture_to(from_dict({"samples": 12, "joint_limits": tight}), path)
+    # random amplitudes (out_and_back aims inside the box and is rarely clipped)
+    capture_to(from_dict({"samples": 12, "joint_limits": tight, "pattern": "random", "u_max": 20.0}), path)
     from pipeline.capture.reading import iter_messages
 
     clipped = sum(sum(m["clipped_controls"]) for _, _, m in iter_messages(path, ["/joint_commands"]))
