@@ -170,6 +170,7 @@ stages:
       - pipeline/training/loop.py
       - pipeline/dataset/normalisation.py
       - pipeline/dataset/tables.py
+      - pipeline/dataset/fragments.py
       - pipeline/layout.py
       - pipeline/params.py
       - pipeline/io.py
@@ -184,6 +185,7 @@ stages:
     cmd: >-
       python -m pipeline predict --params params.yaml --model models/mvae.pt --test data/processed/test.parquet
       --normalisation data/processed/normalisation.json --frames data/processed/frames.parquet
+      --train data/processed/train.parquet
       --others data/processed/others/piano_human.parquet data/processed/others/free_motion.parquet
       --metrics reports/metrics/prediction.json --out-dir reports/predictions
     deps:
@@ -194,8 +196,10 @@ stages:
       - pipeline/workers.py
       - models/mvae.pt
       - data/processed/test.parquet
+      - data/processed/train.parquet  # predict.calibrate: the std's scale is fitted on its pairs
       - data/processed/normalisation.json
       - data/processed/frames.parquet
+      - pipeline/dataset/fragments.py
       - data/processed/others/piano_human.parquet
       - data/processed/others/free_motion.parquet
       - pipeline/evaluation/predict.py
@@ -561,6 +565,7 @@ stages:
         - pipeline/training/loop.py
         - pipeline/dataset/normalisation.py
         - pipeline/dataset/tables.py
+        - pipeline/dataset/fragments.py
         - pipeline/layout.py
         - pipeline/params.py
         - pipeline/io.py

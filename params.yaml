@@ -109,6 +109,7 @@ predict:
   horizons: [1, 10, 20, 50]   # steps ahead scored (open loop: the reconstruction fed back as t-1)
   input_case: vision_only     # seen at the start: v_t, v_prev
   shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills
+  calibrate: true             # scale the predicted std per v channel to 68 % coverage of the one-step errors on the training pairs (docs/departures.md)
 
 # --- imitate: the model and a Cartesian baseline in a closed loop (pipeline/control/, docs/imitation.md)
 imitate:

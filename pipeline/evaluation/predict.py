@@ -57,6 +57,7 @@ class PredictConfig:
     horizons: tuple[int, ...] = (1, 10, 20, 50)  # steps ahead scored; the rollouts run to the largest
     input_case: str = "vision_only"  # what is seen at the start
     shift_case: str = "previous_only"  # which t-1 blocks the fed-back reconstruction fills
+    calibrate: bool = True  # scale the predicted std per v channel to 68 % coverage on the training pairs
 
 
 def config_from(prm: P.Params) -> PredictConfig:
@@ -80,6 +81,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--test", default="data/processed/test.parquet", help="the robot's own held-out samples")
     parser.add_argument("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset (pixels)")
     parser.add_argument("--frames", help="frames.parquet of the babbling: scores within the swing in progress too")
+    parser.add_argument("--train", help="the training table (augmented): predict.calibrate fits the std's scale "
+                                        "on its complete pairs, re-chained in time")
     parser.add_argument("--others", nargs="*", default=[], metavar="PARQUET",
                         help="observed tables of other agents (named by their file stem)")
     parser.add_argument("--metrics", default="reports/metrics/prediction.json", help="scores (JSON)")
@@ -160,6 +163,45 @@ def rollout(fn, inputs: np.ndarray, steps: int, shift_mask: np.ndarray):
     return np.stack(means), np.stack(log_vars)
 
 
+COVERAGE = 0.6827  # share of a Gaussian within +-1 std
+
+
+def training_sequence(path, mask: np.ndarray) -> Sequence:
+    """The training table's complete pairs re-chained in time (``fragments.chain``: a pair
+    whose t-1 half is another's t half follows it), as one sequence with a gap between the
+    chains, so that no rollout crosses from one to the next."""
+    from pipeline.dataset.fragments import chain
+
+    _, targets, cases, _ = tables.read_augmented(path)
+    rows = targets[cases == "complete"]
+    if len(rows) == 0:
+        raise DataError(path, "no rows of the complete case: nothing to calibrate the std on", column="case")
+    chains = [c for c in chain(rows) if len(c) >= 2]
+    if not chains:
+        raise DataError(path, "no two complete pairs follow one another in time: nothing to calibrate the std on")
+    order = np.concatenate(chains)
+    starts = np.cumsum([0] + [len(c) + 1 for c in chains[:-1]])  # one missing sample number between chains
+    samples = np.concatenate([s + np.arange(len(c)) for s, c in zip(starts, chains)]).astype(np.int64)
+    return own_sequence(rows[order], samples, mask)
+
+
+def std_scale(fn, seq: Sequence, shift_mask: np.ndarray) -> dict:
+    """Per v channel, the factor that puts COVERAGE of the one-step prediction's errors on
+    ``seq`` within +-1 predicted std (post-hoc std scaling; 1 = the model's own std): the
+    COVERAGE quantile of |error| / std."""
+    means, log_vars = rollout(fn, seq.inputs, 1, shift_mask)
+    truth = seq.truth(seq.starts + 1)
+    ok = np.isfinite(truth).all(1)
+    if not ok.any():
+        raise DataError(seq.name, "no start with a next sample: nothing to calibrate the std on")
+    err = np.abs(means[0][ok][:, V_T.slice] - truth[ok])
+    std = np.exp(0.5 * log_vars[0][ok][:, V_T.slice].astype(np.float64))
+    scale = np.quantile(err / std, COVERAGE, axis=0)
+    return {"std_scale": {c: float(x) for c, x in zip(V_NAMES, scale)}, "rows": int(ok.sum()),
+            "within_1std_before": {c: float(x) for c, x in zip(V_NAMES, (err <= std).mean(0))},
+            "coverage": COVERAGE}
+
+
 def scores(pred: np.ndarray, std: np.ndarray, truth: np.ndarray, half: np.ndarray) -> dict:
     """pred, std, truth: n x 4 on the [-1, 1] scale; half: px per unit, per channel."""
     d_px = (pred - truth) * half
@@ -185,8 +227,12 @@ def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation) 
     return out
 
 
-def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation):
-    """(metrics, one-step table, multi-step table) of one source."""
+def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation,
+                   scale=None):
+    """(metrics, one-step table, multi-step table) of one source. ``scale``: per v channel, the
+    factor on the predicted std (``std_scale``); the one-step coverage of the model's own std
+    is kept beside as ``within_1std_uncalibrated``."""
+    scale = np.ones(len(V_NAMES)) if scale is None else np.asarray(scale, dtype=np.float64)
     steps = max(cfg.horizons)
     means, log_vars = rollout(fn, seq.inputs, steps, shift_mask)
     half = norm.half_range[V_T.slice]
@@ -199,8 +245,12 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
         truth = seq.truth(at)
         ok = np.isfinite(truth).all(1)
         pred = means[n - 1][:, V_T.slice].astype(np.float64)
-        std = np.exp(0.5 * log_vars[n - 1][:, V_T.slice].astype(np.float64))
+        raw = np.exp(0.5 * log_vars[n - 1][:, V_T.slice].astype(np.float64))
+        std = raw * scale
         per_step.append(scores(pred[ok], std[ok], truth[ok], half) if ok.any() else None)
+        if n == 1 and ok.any():
+            inside = np.abs(pred[ok] - truth[ok]) <= raw[ok]
+            per_step[0]["within_1std_uncalibrated"] = {c: float(inside[:, i].mean()) for i, c in enumerate(V_NAMES)}
         for name, guess in BASELINES.items():
             g = guess(v_now, v_before, n)[ok]
             refs[name].append(scores(g, np.zeros_like(g), truth[ok], half) if ok.any() else None)
@@ -241,15 +291,25 @@ def run(args) -> int:
     if not meta.get("sequential"):
         raise DataError(args.test, "the test table is not sequential (metadata 'sequential' is not true): "
                                    "multi-step prediction needs rows in time order")
+    calibration, scale = None, None
+    if cfg.calibrate:
+        if not args.train:
+            P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "
+                      "scale on", str(args.params))
+        calibration = std_scale(fn, training_sequence(args.train, in_mask), shift_mask)
+        scale = [calibration["std_scale"][c] for c in V_NAMES]
+        log.info("std scale per v channel, fitted on %d one-step predictions of the training pairs: %s",
+                 calibration["rows"], {c: round(x, 3) for c, x in calibration["std_scale"].items()})
     sources = [own_sequence(rows, samples.astype(np.int64), in_mask)]
     for path in args.others:
         df, info = read_observed(path)
         sources.append(observed_sequence(info.get("agent") or Path(path).stem, df, norm, in_mask, path))
     result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
-              "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER}
+              "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER,
+              "calibration": calibration}
     one_tabs, multi_tabs = [], []
     for seq in sources:
-        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm)
+        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale)
         if seq.name == "self":
             if args.frames:
                 fr, _ = F.read(args.frames)

@@ -150,6 +150,7 @@ stages:
         - ../../pipeline/training/loop.py
         - ../../pipeline/dataset/normalisation.py
         - ../../pipeline/dataset/tables.py
+        - ../../pipeline/dataset/fragments.py
         - ../../pipeline/layout.py
         - ../../pipeline/params.py
         - ../../pipeline/io.py

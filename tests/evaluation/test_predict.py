@@ -117,11 +117,16 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     norm = Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 320.0), layout.UNITS)
     norm.save(tmp_path / "norm.json")
     write_observed(tmp_path / "piano_human.parquet", observed_frame(40, lost=(7, 20)))
+    write_training(tmp_path / "train.parquet", straight_line(40)[0])
     args = ["predict", "--params", str(ROOT / "params.yaml"), "--model", str(ckpt), "--test", str(tmp_path / "test.parquet"),
             "--normalisation", str(tmp_path / "norm.json"), "--others", str(tmp_path / "piano_human.parquet"),
+            "--train", str(tmp_path / "train.parquet"),
             "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
+    no_train = [a for a in args if a not in ("--train", str(tmp_path / "train.parquet"))]
+    assert main(no_train) == 2 and "predict.calibrate" in capsys.readouterr().err
     assert main(args) == 0
     res = json.loads((tmp_path / "prediction.json").read_text())
+    assert res["calibration"]["rows"] == 38 and set(res["calibration"]["std_scale"]) == set(layout.VISION)
     assert set(res["self"]["multi_step"]) == {"1", "10", "20", "50"}
     assert res["self"]["one_step"]["rows"] == 59 + 39  # every start whose next sample is in its run
     assert res["self"]["multi_step"]["50"]["rows"] == 10  # only the first run is long enough
@@ -168,6 +173,43 @@ def test_within_swing_keeps_only_rollouts_that_stay_in_the_starting_cycle():
     starts = samples[samples + 3 < 30]
     assert w["3"]["rows"] == int(np.sum(starts % 4 == 0))
     assert w["1"]["mse_percent"] == pytest.approx(0, abs=1e-9)
+
+
+def write_training(path, rows, seed=0):
+    """An augmented training table of ``rows`` (complete pairs), shuffled as the dataset's are."""
+    from pipeline.dataset.prepare import augment
+
+    order = np.random.default_rng(seed).permutation(len(rows))
+    inputs, targets, names = augment(rows[order], {"complete": np.ones(layout.DIM, bool), "vision_only": VISION})
+    tables.write_augmented(path, inputs, targets, names)
+
+
+def noisy_line(n, sigma, seed):
+    """Pairs of a straight line seen with white noise of std ``sigma`` on every v channel."""
+    v = -0.5 + 0.0003 * np.arange(n)[:, None] + np.random.default_rng(seed).normal(0, sigma, (n, 4))
+    rows = np.zeros((n - 1, layout.DIM), np.float32)
+    rows[:, V_T], rows[:, V_PREV] = v[1:], v[:-1]
+    return rows, np.arange(1, n)
+
+
+def test_the_std_scale_fitted_on_training_pairs_gives_68_percent_on_new_ones(tmp_path):
+    # constant velocity on a noisy line errs by n_{k+1} - 2 n_k + n_{k-1}: std sqrt(6) sigma,
+    # where the model says 0.01; sigma = 0.01 -> the scale is sqrt(6)
+    fn = PR.model_fn(ConstantVelocity())
+    write_training(tmp_path / "train.parquet", noisy_line(3000, 0.01, seed=1)[0])
+    seq = PR.training_sequence(tmp_path / "train.parquet", VISION)
+    assert len(seq.starts) == 2999 and np.all(np.diff(seq.samples) > 0)  # re-chained into one run
+    cal = PR.std_scale(fn, seq, PREVIOUS)
+    assert cal["rows"] == 2998
+    assert all(x == pytest.approx(np.sqrt(6), rel=0.06) for x in cal["std_scale"].values())
+    assert all(x == pytest.approx(0.317, abs=0.04) for x in cal["within_1std_before"].values())
+    rows, samples = noisy_line(3000, 0.01, seed=2)
+    scale = list(cal["std_scale"].values())
+    metrics, one, _ = PR.predict_source(fn, PR.own_sequence(rows, samples, VISION), PR.PredictConfig(horizons=(1,)),
+                                        PREVIOUS, unit_norm(), scale)
+    assert all(x == pytest.approx(0.6827, abs=0.03) for x in metrics["one_step"]["within_1std"].values())
+    assert all(x == pytest.approx(0.317, abs=0.04) for x in metrics["one_step"]["within_1std_uncalibrated"].values())
+    assert np.allclose(one["std.x_L"], 0.01 * scale[0])  # the tables carry the scaled std
 
 
 def test_calibration_is_the_share_of_true_values_inside_one_predicted_std():
