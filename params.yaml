@@ -13,7 +13,7 @@ babble:
     shoulder_roll: 0.5
     shoulder_yaw: 0.5
     elbow: 1.0           # flexed
-  reach: [0.45, 1.0]     # out_and_back: an outward cycle's share of the way from home to the box's far end
+  reach: [0.55, 1.0]     # out_and_back: an outward cycle's share of the way from home to the box's far end
   joint_limits:          # deg, babbling range: commands are clipped to it; +-10 deg about the start pose (the robot's ~19 deg per joint)
     shoulder_pitch: [-45.0, -25.0]
     shoulder_roll: [25.0, 45.0]
@@ -23,7 +23,7 @@ babble:
   eye_version: 15.0      # deg to the robot's right
   near_plane: 0.05       # m, past the head shell
   far_plane: 3.0         # m
-  keyboard_position: [-0.33, 0.32, 0.023]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
+  keyboard_position: [-0.33, 0.32, 0.026]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
   image_format: png      # png or jpeg
   jpeg_quality: 90
@@ -148,16 +148,16 @@ observe:
   piano_human:           # a person's right arm (simulation/assets/human_arm.urdf) across the keyboard
     melody: [64, 62, 60, 62, 64, 64, 64, 62, 62, 62, 64, 64]  # MIDI notes asked (E D C D E E E D D D E E): the keys the robot pressed in its babbling
     note_period: 5.0     # s per note: move, wait, press, hold, release, pause
-    move_time: 1.4       # s from one key's hover point to the next
-    press_time: 0.5      # s down, and again up
-    hold: 0.8            # s at the bottom
-    hover_height: 0.04   # m above the key tops between notes
+    move_time: 1.5       # s from one key's hover point to the next
+    press_time: 1.25     # s down, and again up (the robot's presses take a cycle of 2.5 s)
+    hold: 0.5            # s at the bottom
+    hover_height: 0.03   # m above the key tops between notes
     press_depth: 0.013   # m below the key top the fingertip aims for (key travel 0.010, sounds past 0.006)
     jitter: 0.01         # m, per note: hover height; press point along the key (half)
     lead_in: 3.0         # s
     lead_out: 3.0        # s
     shoulder_position: [-0.73, 0.26, 0.38]  # m, world: the person's right shoulder
-    rest_position: [-0.39, 0.30, 0.14]      # m, world: the fingertip before and after
+    rest_position: [-0.28, 0.25, 0.07]      # m, world: the fingertip before and after, above the melody's keys (in the robot's workspace)
     pitch_range_deg: [-10.0, 40.0]  # the hand's pitch allowed at a press (knuckles below horizontal)
     yaw_range_deg: [-20.0, 20.0]    # the hand's turn about the vertical allowed (0: fingers towards the robot)
     reference_press: 0.9 # share of key travel: the robot's press bottoms in --babbling = the hand-centre targets

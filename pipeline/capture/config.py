@@ -36,7 +36,7 @@ class BabbleConfig:
     # out_and_back: home per joint, 0 = its low limit, 1 = its high limit
     home: dict = field(default_factory=lambda: {"shoulder_pitch": 1.0, "shoulder_roll": 0.5,
                                                 "shoulder_yaw": 0.5, "elbow": 1.0})
-    reach: tuple = (0.45, 1.0)  # out_and_back: an outward cycle's share of the way from home to the box's end
+    reach: tuple = (0.55, 1.0)  # out_and_back: an outward cycle's share of the way from home to the box's end
     # babbling range per joint, deg (inside the model's limits): commands are clipped to it
     joint_limits: dict = field(default_factory=lambda: {
         "shoulder_pitch": (-45.0, -25.0), "shoulder_roll": (25.0, 45.0),
@@ -45,7 +45,7 @@ class BabbleConfig:
     eye_version: float = 15.0  # deg to the robot's right
     near_plane: float = 0.05  # m: past the head shell
     far_plane: float = 3.0  # m
-    keyboard_position: tuple = (-0.33, 0.32, 0.023)  # m, world: centre of the key tops
+    keyboard_position: tuple = (-0.33, 0.32, 0.026)  # m, world: centre of the key tops
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
     image_format: str = "png"  # png (lossless) or jpeg
     jpeg_quality: int = 90

@@ -172,18 +172,18 @@ class Waypoints:
 
 @dataclass(frozen=True)
 class PianoHumanConfig:
-    melody: tuple[int, ...] = (64, 62, 60, 62, 64, 64, 64, 62, 62, 64, 67, 67)  # MIDI notes asked
+    melody: tuple[int, ...] = (64, 62, 60, 62, 64, 64, 64, 62, 62, 62, 64, 64)  # MIDI notes asked
     note_period: float = 5.0  # s from one note's start to the next
-    move_time: float = 1.4  # s to move from one key's hover point to the next
-    press_time: float = 0.5  # s down, and again up
-    hold: float = 0.8  # s held at the bottom
-    hover_height: float = 0.04  # m above the key tops between notes
+    move_time: float = 1.5  # s to move from one key's hover point to the next
+    press_time: float = 1.25  # s down, and again up
+    hold: float = 0.5  # s held at the bottom
+    hover_height: float = 0.03  # m above the key tops between notes
     press_depth: float = 0.013  # m below the key top the fingertip aims for (key travel 0.010)
     jitter: float = 0.01  # m: per note, the hover height varies by up to this, the press point along the key by half
     lead_in: float = 3.0  # s from the rest point to the first hover point
     lead_out: float = 3.0  # s back to the rest point after the last note
-    shoulder_position: tuple[float, ...] = (-0.70, 0.14, 0.34)  # m, world: the person's right shoulder
-    rest_position: tuple[float, ...] = (-0.36, 0.18, 0.10)  # m, world: the fingertip before and after
+    shoulder_position: tuple[float, ...] = (-0.73, 0.26, 0.38)  # m, world: the person's right shoulder
+    rest_position: tuple[float, ...] = (-0.28, 0.25, 0.07)  # m, world: the fingertip before and after
     pitch_range_deg: tuple[float, ...] = (-10.0, 40.0)  # the hand's pitch (knuckles' line below horizontal) allowed
     yaw_range_deg: tuple[float, ...] = (-20.0, 20.0)  # the hand's turn about the vertical allowed (0: fingers +x)
     reference_press: float = 0.9  # share of the key travel: the robot's press bottoms in the babbling reference

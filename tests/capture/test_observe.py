@@ -29,6 +29,8 @@ observe:
     melody: [64, 60, 67]
     note_period: 3.2
     move_time: 1.0
+    press_time: 0.5
+    hold: 0.8
     lead_in: 1.0
     lead_out: 1.0
   free_motion:
@@ -41,8 +43,9 @@ PER_SAMPLE = ("/camera/left/image", "/camera/right/image", "/camera/left/calibra
 
 # Where a robot's hand centre is at the bottom of its presses of keys 0-4 (world, m): a
 # babbling reference for the piano player (the workspace babbling's medians, rounded).
-REFERENCE = {0: (-0.288, 0.050, -0.001), 1: (-0.312, 0.108, 0.011), 2: (-0.315, 0.140, 0.012),
-             3: (-0.316, 0.156, 0.013), 4: (-0.320, 0.183, 0.014)}
+# (the old keyboard's points moved with the keyboard to its place in the babbling's defaults)
+REFERENCE = {0: (-0.318, 0.170, 0.045), 1: (-0.342, 0.228, 0.057),
+             2: (-0.345, 0.260, 0.058), 3: (-0.346, 0.276, 0.059), 4: (-0.350, 0.303, 0.060)}
 
 
 def write_reference(path, points=REFERENCE, per_key=6):
@@ -236,7 +239,7 @@ def test_the_arm_has_adult_lengths_and_its_own_joints():
 
 def test_the_plan_presses_each_asked_key_once_with_the_hand_where_the_robots_was():
     cfg = others.PianoHumanConfig(melody=(60, 64, 67), jitter=0.0)
-    kp = (-0.30, 0.20, -0.02)
+    kp = (-0.33, 0.32, 0.026)  # the babbling's default keyboard
     path, asked = others.piano_plan(cfg, kp, np.random.default_rng(0), reference_points())
     assert [a[1] for a in asked] == [60, 64, 67] and [a[2] for a in asked] == [0, 2, 4]
     top = kp[2] + others.hand_geometry()["fingertip"][1]
