@@ -160,7 +160,7 @@ observe:
     rest_position: [-0.28, 0.25, 0.07]      # m, world: the fingertip before and after, above the melody's keys (in the robot's workspace)
     pitch_range_deg: [-10.0, 40.0]  # the hand's pitch allowed at a press (knuckles below horizontal)
     yaw_range_deg: [-20.0, 20.0]    # the hand's turn about the vertical allowed (0: fingers towards the robot)
-    reference_press: 0.9 # share of key travel: the robot's press bottoms in --babbling = the hand-centre targets
+    reference_press: 0.6 # share of key travel (a key sounds past 0.6): where the robot's hand was while its presses sounded = the hand-centre targets
     key_margin: 0.012    # m: the fingertip stays this far inside the key's ends
     reference_offset: [0.0, 0.0, 0.005]  # m, added to the robot's press points: the glove's tracked point then images as the robot hand's (docs/observation.md)
   free_motion:           # a gloved hand (simulation/assets/glove.urdf) moving in the air
