@@ -316,6 +316,10 @@ def run(args) -> int:
                 metrics["within_swing"] = within_swing(multi, fr.set_index("sample")["cycle"], norm)
             result["self"] = metrics
         else:
+            outside = np.abs(seq.v) > 1.0  # beyond the babbled tracked range on some channel
+            metrics["outside_babbled_range"] = {
+                "share": float(outside.any(1).mean()), "samples": int(len(seq.v)),
+                "definition": "tracked samples with some v channel outside the robot's [-1, 1] (its babbled range)"}
             result["others"][seq.name] = metrics
         one_tabs.append(one)
         multi_tabs.append(multi)

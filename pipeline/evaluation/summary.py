@@ -143,9 +143,13 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
         if other is None:
             add(task, label, PAPER["prediction_others"][name], None, scale="prediction")
         else:
+            units = f"{other['one_step']['px_mean']:.1f} px"
+            outside = (other.get("outside_babbled_range") or {}).get("share")
+            if outside is not None:
+                units += f"; {100 * outside:.1f} % of samples outside the babbled range"
             add(task, label, PAPER["prediction_others"][name], other["one_step"]["mse_percent"],
-                f"{other['one_step']['px_mean']:.1f} px", baselines=_baselines(other["one_step"].get("baselines")),
-                scale="prediction")
+                units, baselines=_baselines(other["one_step"].get("baselines")), scale="prediction")
+            out[-1]["outside_babbled_range"] = outside
             if other["one_step"].get("within_1std"):
                 out[-1]["within_1std"] = other["one_step"]["within_1std"]
     task = "Imitation"

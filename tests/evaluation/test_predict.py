@@ -131,6 +131,8 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     assert res["self"]["one_step"]["rows"] == 59 + 39  # every start whose next sample is in its run
     assert res["self"]["multi_step"]["50"]["rows"] == 10  # only the first run is long enough
     assert res["others"]["piano_human"]["one_step"]["rows"] > 0
+    out = res["others"]["piano_human"]["outside_babbled_range"]
+    assert out["samples"] > 0 and 0.0 <= out["share"] <= 1.0
     one = pd.read_parquet(tmp_path / "pred" / "one_step.parquet")
     assert set(one["source"]) == {"self", "piano_human"}
 

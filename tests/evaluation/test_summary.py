@@ -67,7 +67,8 @@ def losing():
     pred = prediction()
     pred["self"]["one_step"] = one(0.05, 0.08, 0.02)
     pred["others"] = {"piano_human": {"one_step": one(0.058, 0.040, 0.07)},
-                      "free_motion": {"one_step": one(0.75, 0.049, 0.06)}}
+                      "free_motion": {"one_step": one(0.75, 0.049, 0.06),
+                                      "outside_babbled_range": {"share": 0.181, "samples": 361}}}
     imi = imitation()
     imi["targets"]["piano_human"]["cartesian"] = {"mse_percent": 0.1, "px_mean": 3.0,
                                                   "notes": {"demonstrated": [60], "played": [60], "recall": 1.0}}
@@ -82,6 +83,8 @@ def test_a_row_that_loses_to_a_baseline_says_so_and_the_paper_needs_the_scale():
     self1, piano, free = by["Single step"], by["Piano playing"], by["Free motion (the paper: Imperial-PRL-KSC)"]
     assert self1["loses_to"] == ["constant_velocity"] and piano["loses_to"] == ["hold"]
     assert free["loses_to"] == ["hold", "constant_velocity"]
+    assert free["outside_babbled_range"] == 0.181 and "18.1 % of samples outside the babbled range" in free["ours_units"]
+    assert piano["outside_babbled_range"] is None
     keys = by["Playing keys (piano-human demonstration)"]
     assert keys["loses_to"] == ["cartesian", "cartesian_hand_centre"]
     assert keys["baselines"]["cartesian"]["keys_recall"] == 1.0
