@@ -118,7 +118,7 @@ imitate:
   segment_steps: 50       # control steps per segment, at babble.sample_rate
   command: u_prev         # the model's command sent: u_prev | u_t | ramp (docs/imitation.md: measured)
   command_gain: 1.0       # the model's command x this before it is sent; 1.0 = the paper's loop (a diagnosis knob, docs/imitation.md)
-  compare_commands: true  # also run the model with the other two commands on the babbling targets
+  compare_commands: false # true: also run the model with the other two commands on the babbling targets
   piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
   cartesian_point: end_effector  # the baseline's placed point: end_effector (iKin's palm frame, the paper's) | hand_centre (an oracle); the other runs beside as a reference
   ik_iterations: 60       # damped least squares
@@ -167,7 +167,7 @@ observe:
     duration: 90.0       # s
     path: workspace      # reaches between the robot's babbled hand positions (--babbling); sines: the path about centre below
     reach_distance: [0.06, 0.20]    # m from one waypoint to the next (workspace)
-    reach_speed: 0.06    # m/s, a reach's mean speed (minimum jerk) (workspace)
+    reach_speed: 0.03    # m/s, a reach's mean speed (minimum jerk: peaks at 1.9 x), about the robot's own hand's (workspace)
     pause: [0.0, 1.5]    # s still at a waypoint (workspace)
     workspace_tolerance: 0.02       # m: each straight reach stays this close to babbled positions (workspace)
     centre: [-0.43, 0.15, 0.17]     # m, world: the middle of the path (sines)

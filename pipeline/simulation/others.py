@@ -297,7 +297,7 @@ class FreeMotionConfig:
     # workspace: reaches between the robot's babbled hand positions (WorkspacePath); sines: FreePath
     path: str = "workspace"
     reach_distance: tuple[float, ...] = (0.06, 0.20)  # m, [min, max] from one waypoint to the next (workspace)
-    reach_speed: float = 0.06  # m/s, mean speed of a reach (minimum jerk: peaks at 1.9 x) (workspace)
+    reach_speed: float = 0.03  # m/s, mean speed of a reach (minimum jerk: peaks at 1.9 x) (workspace)
     pause: tuple[float, ...] = (0.0, 1.5)  # s, [min, max] still at a waypoint (workspace)
     workspace_tolerance: float = 0.02  # m: every point of a straight reach this close to a babbled position
     centre: tuple[float, ...] = (-0.43, 0.15, 0.17)  # m, world: the middle of the hand's path (sines)
