@@ -629,6 +629,7 @@ stages:
       - pipeline/workers.py
       - pipeline/capture/__init__.py
       - pipeline/capture/reading.py
+      - pipeline/capture/statistics.py
       - pipeline/dataset/frames.py
       - pipeline/perception/__init__.py
       - pipeline/perception/recording.py

@@ -125,6 +125,7 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
             f"{one['px_mean']:.1f} px", baselines=_baselines(one.get("baselines")), scale="prediction")
         if one.get("within_1std"):
             out[-1]["within_1std"] = one["within_1std"]
+            out[-1]["within_1std_uncalibrated"] = one.get("within_1std_uncalibrated")
         steps = field(prediction, pred_src, "self/multi_step")
         scored = [k for k, v in steps.items() if v.get("mse_percent") is not None]
         if not scored:
@@ -152,6 +153,7 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
             out[-1]["outside_babbled_range"] = outside
             if other["one_step"].get("within_1std"):
                 out[-1]["within_1std"] = other["one_step"]["within_1std"]
+                out[-1]["within_1std_uncalibrated"] = other["one_step"].get("within_1std_uncalibrated")
     task = "Imitation"
     for target, controller, label, paper in (
             ("babbling", "model", "Motor babbling targets", "babbling"),
@@ -255,10 +257,13 @@ def markdown(table: list[dict]) -> str:
     calib = [r for r in scored if r.get("within_1std")]
     if calib:
         lines += ["", "Calibration of the one-step prediction: share of true values inside the predicted "
-                      "+-1 std (a calibrated Gaussian: 68 %), per eye and axis:", ""]
+                      "+-1 std (a calibrated Gaussian: 68 %), per eye and axis; in brackets, with the model's "
+                      "own std, before the scaling fitted on the training pairs (`predict.calibrate`):", ""]
         for r in calib:
+            raw = r.get("within_1std_uncalibrated") or {}
             lines.append(f"- {r['task']}, {r['measure']}: "
-                         + ", ".join(f"{c} {100 * x:.0f} %" for c, x in r["within_1std"].items()))
+                         + ", ".join(f"{c} {100 * x:.0f} %" + (f" ({100 * raw[c]:.0f} %)" if c in raw else "")
+                                     for c, x in r["within_1std"].items()))
     lines.append("")
     return "\n".join(lines)
 

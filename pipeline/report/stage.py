@@ -121,7 +121,22 @@ def scale_lines(norm, babbling, babbling_path) -> list[str]:
         lines.append("Scale checks from " + f"`{babbling_path}`: " + "; ".join(f"{c.modality}: {c.why}" for c in checked)
                      + ". A simulated cell is judged against the paper's only where every modality it is scored on "
                        "passes; elsewhere the tables say \"different scale\".")
+        lines += ["", twin_table(babbling, babbling_path)]
     return lines + [""]
+
+
+def twin_table(babbling: dict, path) -> str:
+    """babbling.json's statistics beside the real robot's, with the verdicts (the twin check)."""
+    from pipeline.capture.statistics import markdown
+
+    try:
+        table = markdown(babbling)
+    except (KeyError, TypeError) as exc:  # verdicts without their values: the scale checks above still hold
+        return f"`{path}` holds the verdicts but not the statistics' values (no {exc}): no table of the twin."
+    out = babbling.get("out_of_tolerance") or []
+    return (f"The babbling against the real robot's (`{path}`: v {babbling.get('v', 'see the file')}):\n\n"
+            + table + "\n\n" + (f"Out of tolerance: {', '.join(out)} (docs/simulation.md says why)."
+                                  if out else "Every statistic is within tolerance."))
 
 
 def study_section(page, s, args) -> None:

@@ -58,11 +58,12 @@ CASES = {"complete": ["q_t", "q_prev", "v_t", "v_prev", "p_t", "p_prev", "s_t", 
 @pytest.fixture(scope="session")
 def babble():
     """The controllers' test workspace: the wide joint box, fast half-sine babbling and the
-    keyboard out of the way, where GOAL (test_loop.py) is reachable by the palm frame and the
+    keyboard out of the way (random amplitudes: a random walk over the whole box), where GOAL
+    (test_loop.py) is reachable by the palm frame and the
     resting arm touches nothing. The pipeline's default babbling (the real robot's twin, a
     +-10 deg box with the keyboard under the hand) is tested in tests/capture."""
     return babble_from_dict({
-        "seed": 0, "cycle_length": 1.5, "u_max": 20.0, "sine": "half",
+        "seed": 0, "cycle_length": 1.5, "u_max": 20.0, "sine": "half", "pattern": "random",
         "joint_limits": {"shoulder_pitch": [-60.0, -15.0], "shoulder_roll": [15.0, 55.0],
                          "shoulder_yaw": [-15.0, 35.0], "elbow": [25.0, 85.0]},
         "keyboard_position": [-0.30, 0.20, -0.02]})

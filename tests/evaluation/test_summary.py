@@ -65,7 +65,7 @@ def losing():
                                "baselines": {"hold": {"mse_percent": hold, "px_mean": 10 * hold},
                                              "constant_velocity": {"mse_percent": cv, "px_mean": 10 * cv}}}
     pred = prediction()
-    pred["self"]["one_step"] = one(0.05, 0.08, 0.02)
+    pred["self"]["one_step"] = one(0.05, 0.08, 0.02) | {"within_1std_uncalibrated": {"x_L": 0.3, "y_L": 0.2}}
     pred["others"] = {"piano_human": {"one_step": one(0.058, 0.040, 0.07)},
                       "free_motion": {"one_step": one(0.75, 0.049, 0.06),
                                       "outside_babbled_range": {"share": 0.181, "samples": 361}}}
@@ -98,6 +98,7 @@ def test_a_row_that_loses_to_a_baseline_says_so_and_the_paper_needs_the_scale():
     assert "**loses to Cartesian controller, hand-centre oracle**" in md
     assert "Losing to a simple baseline: 4 of" in md
     assert "- Prediction of others' motion, Piano playing: x_L 40 %, y_L 50 %" in md
+    assert "- Prediction of self motion, Single step: x_L 40 % (30 %), y_L 50 % (20 %)" in md
     winning = S.rows(prediction=prediction() | {"self": {**prediction()["self"], "one_step": {
         **losing()[0]["self"]["one_step"], "mse_percent": 0.01}}}, babbling=babbling())
     row = [r for r in winning if r["measure"] == "Single step"][0]

@@ -93,7 +93,8 @@ def inputs(small, tmp_path_factory):
     import yaml
 
     prm = yaml.safe_load(Path(small["params"]).read_text())
-    prm["predict"] = {**prm.get("predict", {}), "horizons": [1, 2, 4]}  # reachable on 12 rows
+    prm["predict"] = {**prm.get("predict", {}), "horizons": [1, 2, 4],  # reachable on 12 rows
+                      "calibrate": False}  # no training table here (tests/evaluation/test_predict.py checks it)
     prm["report"] = {**prm.get("report", {}), "dpi": 40}  # small figures: fast
     (d / "params.yaml").write_text(yaml.safe_dump(prm))
     base = ["--params", str(d / "params.yaml")]
