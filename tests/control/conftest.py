@@ -47,9 +47,10 @@ ROOT = Path(__file__).resolve().parents[2]
 BABBLE_SAMPLES = 120  # 30 s of babbling at 4 Hz
 STEER_SAMPLES = 3000  # 12.5 min of babbling at 4 Hz, physics only
 # params.yaml's train recipe with a short schedule of larger, faster batches. Measured on
-# test_loop's targets (GOAL 33 px from the start): this gets the hand to 5 px on the path and to 2 px
-# when GOAL is held; 100 epochs at batch 128 stall at ~12-15 px; 60 at batch 64 barely move.
-STEER_TRAIN = {"epochs": 220, "batch_size": 512, "lr": 0.008, "threads": 1}
+# test_loop's targets (GOAL 33 px from the start): 220 epochs got the hand to 5 px on the path and to
+# 2 px when GOAL was held on one machine, and stalled at 16 px on another (floating point differs
+# by CPU); 400 epochs steer on both; 100 epochs at batch 128 stall at ~12-15 px.
+STEER_TRAIN = {"epochs": 400, "batch_size": 512, "lr": 0.008, "threads": 1}
 CASES = {"complete": ["q_t", "q_prev", "v_t", "v_prev", "p_t", "p_prev", "s_t", "s_prev", "u_t", "u_prev"],
          "previous_only": ["q_prev", "v_prev", "p_prev", "s_prev", "u_prev"],
          "imitation": ["q_prev", "v_t", "v_prev"], "vision_only": ["v_t", "v_prev"]}
