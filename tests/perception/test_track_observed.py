@@ -25,6 +25,8 @@ observe:
     melody: [62, 65]
     note_period: 3.2
     move_time: 1.0
+    press_time: 0.5
+    hold: 0.8
     lead_in: 1.0
     lead_out: 1.0
   free_motion:
@@ -36,8 +38,9 @@ track:
 
 def write_reference(path):
     """A babbling-like recording for the piano player's press points: keys 1 (D) and 3 (F)
-    at their bottom stop with the robot's hand centre at its place for them (m)."""
-    points = {1: (-0.312, 0.108, 0.011), 3: (-0.316, 0.156, 0.013)}
+    at their bottom stop with the robot's hand centre at its place for them (m; the babbling's
+    default keyboard at (-0.33, 0.32, 0.026))."""
+    points = {1: (-0.342, 0.228, 0.057), 3: (-0.346, 0.276, 0.059)}
     with open(path, "wb") as f:
         rec = mcap_io.Recording(f, topics=["/piano/keys", "/ground_truth/hand"])
         for i in range(12):
