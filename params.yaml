@@ -86,7 +86,7 @@ track:
   lk_levels: 3
   fb_threshold: 1.0      # px, forward-backward check
   window_margin: 8       # px around the hand blob
-  point: centre          # v = the blob's centroid; centre = the hand centre estimated from the blob (perception/centre.py: measured, it costs the model, docs/perception.md); features = mean of the tracked corners (paper)
+  point: centre          # v = the hand centre estimated from the blob (perception/centre.py; on the twin it helps the model, docs/perception.md); centroid = the blob's centroid; features = mean of the tracked corners (paper)
   centre_blocks: 5       # hand-centre model: the babbling cut into blocks of time ...
   centre_holdout: 0.2    # ... the last share of each held out of its fit and scored
   centre_degree: 2       # 1: linear in the blob's features; 2: with their pairwise products
