@@ -33,7 +33,7 @@ class TrackConfig:
     window_margin: int = 8  # px around the hand blob: the tracking window
     # v = centre: the hand centre estimated from the blob (pipeline/perception/centre.py); centroid:
     # the centroid of the hand's pixels in the window; features: the paper's mean of the tracked points
-    point: str = "centroid"  # the pipeline's params.yaml sets centre; centroid needs no fitted model (a bare tracker)
+    point: str = "centroid"
     # the hand-centre model, fitted on the babbling capture (pipeline/perception/centre.py)
     centre_blocks: int = 5  # the capture cut into this many blocks of time ...
     centre_holdout: float = 0.2  # ... the last share of each held out of the fit, and scored
