@@ -160,6 +160,7 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
@@ -206,6 +207,7 @@ stages:
       - pipeline/evaluation/metrics.py
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - pipeline/capture/__init__.py
@@ -296,6 +298,7 @@ stages:
     deps:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
@@ -333,6 +336,7 @@ stages:
     deps:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/perception/scoring.py
       - data/raw/babbling.mcap
       - data/processed/frames.parquet
@@ -369,6 +373,7 @@ stages:
     deps:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/perception/scoring.py
       - reports/predictions
       - pipeline/report/__init__.py
@@ -403,6 +408,7 @@ stages:
     deps:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/perception/scoring.py
       - reports/imitation
       - pipeline/report/__init__.py
@@ -554,6 +560,7 @@ stages:
         - pipeline/dataset/frames.py
         - pipeline/perception/__init__.py
         - pipeline/perception/observed.py
+        - pipeline/perception/noise.py
         - pipeline/perception/recording.py
         - pipeline/perception/scoring.py
         - data/comparison/params/${item}.yaml
@@ -639,6 +646,7 @@ stages:
       - pipeline/evaluation/summary.py
       - pipeline/evaluation/compare.py
       - pipeline/perception/observed.py
+      - pipeline/perception/noise.py
       - pipeline/evaluation/reconstruct.py
       - pipeline/dataset/matfile.py
       - pipeline/dataset/normalisation.py

@@ -23,7 +23,7 @@ babble:
   eye_version: 15.0      # deg to the robot's right
   near_plane: 0.05       # m, past the head shell
   far_plane: 3.0         # m
-  keyboard_position: [-0.33, 0.32, 0.026]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
+  keyboard_position: [-0.33, 0.32, 0.027]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
   image_format: png      # png or jpeg
   jpeg_quality: 90
@@ -55,7 +55,7 @@ model:
 train:
   seeds: [0]
   jobs: 1
-  epochs: 800
+  epochs: 600
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
@@ -93,6 +93,8 @@ track:
   centre_ridge: 1.0      # ridge penalty (standardised features)
   centre_min_frames: 300 # calibration frames per eye at least, else v = the blob centroid
   centre_on_others: false  # the model is the robot's own hand's: other agents' hands (the glove) are tracked by their blob centroid
+  noise_px: 1.2          # px per image axis, white, on the reported position: the real tracker's noise (its one-step constant-velocity MSE%; docs/simulation.md); 0 = none
+  noise_seed: 0
   workers: 2             # one process per eye
 
 # --- dataset: frames -> normalised, split, augmented train/test (pipeline/dataset/build.py)
@@ -160,7 +162,7 @@ observe:
     rest_position: [-0.28, 0.25, 0.07]      # m, world: the fingertip before and after, above the melody's keys (in the robot's workspace)
     pitch_range_deg: [-10.0, 40.0]  # the hand's pitch allowed at a press (knuckles below horizontal)
     yaw_range_deg: [-20.0, 20.0]    # the hand's turn about the vertical allowed (0: fingers towards the robot)
-    reference_press: 0.6 # share of key travel (a key sounds past 0.6): where the robot's hand was while its presses sounded = the hand-centre targets
+    reference_press: 0.9 # share of key travel (a key sounds past 0.9): where the robot's hand was while its presses sounded = the hand-centre targets
     key_margin: 0.012    # m: the fingertip stays this far inside the key's ends
     reference_offset: [0.0, 0.0, 0.005]  # m, added to the robot's press points: the glove's tracked point then images as the robot hand's (docs/observation.md)
   free_motion:           # a gloved hand (simulation/assets/glove.urdf) moving in the air
@@ -184,5 +186,5 @@ observe:
 comparison:
   seeds: [0, 1]          # the full study: 0-9
   jobs: 2                # seeds trained at once
-  epochs_scale: 0.25     # x each recipe's epochs (the full study: 1)
+  epochs_scale: 0.125    # x each recipe's epochs (the full study: 1)
   eval_every: null       # held-out scores in dvclive at the last epoch only

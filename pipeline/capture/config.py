@@ -45,7 +45,7 @@ class BabbleConfig:
     eye_version: float = 15.0  # deg to the robot's right
     near_plane: float = 0.05  # m: past the head shell
     far_plane: float = 3.0  # m
-    keyboard_position: tuple = (-0.33, 0.32, 0.026)  # m, world: centre of the key tops
+    keyboard_position: tuple = (-0.33, 0.32, 0.027)  # m, world: centre of the key tops
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
     image_format: str = "png"  # png (lossless) or jpeg
     jpeg_quality: int = 90

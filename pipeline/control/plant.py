@@ -2,7 +2,8 @@
 velocity commands updated at control_rate inside each sample, saturated as in babbling.
 
 One physics Scene and one render View serve every run; ``place`` starts a run (arm placed,
-keys at rest, fresh trackers initialised on the first images).
+keys at rest, fresh trackers initialised on the first images). The tracked v carries the
+tracker's noise (`track.noise_px`, pipeline/perception/noise.py), a stream of its own per run.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pipeline.capture.record import scene_config
 from pipeline.layout import JOINTS
 from pipeline.perception.config import TrackConfig
 from pipeline.perception.hand import HandTracker
+from pipeline.perception.noise import TrackerNoise
 from pipeline.simulation.cameras import EYES, HEIGHT, WIDTH
 from pipeline.simulation.robot import SPEED_LIMIT_DEG_S
 from pipeline.simulation.scene import Scene, View
@@ -56,6 +58,8 @@ class Plant:
         self.view = View(cfg)
         self.eyes = self.view.eyes
         self.trackers: dict[str, HandTracker] = {}
+        self.noise: dict[str, TrackerNoise] = {}
+        self.runs = 0  # runs started: each run's tracker noise is its own stream
         self.t0 = 0.0
         self.clipped = 0  # control updates whose command was saturated, this run
         self.clipped_speed = 0  # ... of which a joint asked more than the speed limit (the rest: the joint box)
@@ -72,6 +76,9 @@ class Plant:
         s.piano.sounding = [False] * len(s.piano.keys)
         self.trackers = {eye: HandTracker(self.track, None if self.centre_model is None else self.centre_model[eye])
                          for eye in EYES}
+        self.noise = {eye: TrackerNoise(self.track.noise_px, self.track.noise_seed, f"plant/{self.runs}/{eye}")
+                      for eye in EYES}
+        self.runs += 1
         self.t0 = s.time
         self.clipped = 0
         self.clipped_speed = 0
@@ -86,7 +93,7 @@ class Plant:
         for i, eye in enumerate(EYES):
             rgb, _, _ = self.view.look(eye)
             obs = self.trackers[eye].update(np.ascontiguousarray(rgb[:, :, ::-1]))
-            v[2 * i:2 * i + 2] = (obs.x, obs.y)
+            v[2 * i:2 * i + 2] = np.array([obs.x, obs.y]) + self.noise[eye].offsets(1)[0]
             lost.append(bool(obs.lost))
         gt = self.view.ground_truth()
         v_true = np.array([gt[e][k] for e in EYES for k in (0, 1)], dtype=float)

@@ -43,6 +43,10 @@ class TrackConfig:
     # the model is the robot's own hand's; another agent's hand (the glove) has another shape: false
     # tracks it by the blob centroid (the model's error on it is reported beside), true applies the model
     centre_on_others: bool = False
+    # the tracker's measurement noise: white, per image axis, on the reported position (px; 0 = none;
+    # pipeline/perception/noise.py); seeded by noise_seed and the stream (recording and eye)
+    noise_px: float = 0.0
+    noise_seed: int = 0
     workers: int = 2  # processes, one eye each
 
 
@@ -67,6 +71,8 @@ def from_params(raw: dict, source: str = "params.yaml") -> TrackConfig:
     require(cfg.centre_degree in (1, 2), f"{SECTION}.centre_degree", "expected 1 or 2", source)
     require(cfg.centre_ridge >= 0, f"{SECTION}.centre_ridge", "expected a number >= 0", source)
     require(cfg.centre_min_frames >= 1, f"{SECTION}.centre_min_frames", "expected an integer >= 1", source)
+    require(0 <= cfg.noise_px <= 10, f"{SECTION}.noise_px", "expected a number of px in [0, 10]", source)
+    require(cfg.noise_seed >= 0, f"{SECTION}.noise_seed", "expected an integer >= 0", source)
     return cfg
 
 

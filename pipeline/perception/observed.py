@@ -23,7 +23,7 @@ import pandas as pd
 from pipeline.dataset import frames as F, tables
 from pipeline.errors import DataError
 from pipeline.io import sha256, write_json
-from pipeline.perception import recording as R, scoring
+from pipeline.perception import noise, recording as R, scoring
 
 log = logging.getLogger(__name__)
 
@@ -162,6 +162,7 @@ def run(args, cfg, path: Path, checked: dict, track_eyes, align) -> int:
     tracked = track_eyes(path, cfg)
     eyes = {e: align(path, e, tracked[e], sig.time_ns) for e in R.EYES}
     T.apply_centre(eyes, models if centre_report.get("applied") else None)
+    noise.add_to_eyes(eyes, cfg.noise_px, cfg.noise_seed, agent)
     seconds = time.perf_counter() - t0
     use_features = cfg.point == "features"
     v = np.stack([eyes[e][("fx" if use_features else "x") if ax == 0 else ("fy" if use_features else "y")]
@@ -201,6 +202,7 @@ def run(args, cfg, path: Path, checked: dict, track_eyes, align) -> int:
             "notes": [{"time": round(t / 1e9, 6), "note": n, "velocity": vel} for t, n, vel in sig.note_ons],
             "notes_asked": info["notes_asked"], "source": str(path), "source_sha256": sha256(path),
             "seed": info["seed"], "keyboard_notes": info["notes"], "tracked_point": cfg.point,
+            "tracker_noise": {"px": cfg.noise_px, "seed": cfg.noise_seed},
             "samples_dropped": sig.dropped, "missing_images": {e: eyes[e]["missing_images"] for e in R.EYES},
             "codebase": "pipeline.perception.observed", "features": features_info()}
     tables.write_table(frames_path, df, meta)

@@ -19,7 +19,7 @@ from pipeline import workers
 from pipeline.dataset import frames as F
 from pipeline.errors import DataError
 from pipeline.io import sha256, write_json
-from pipeline.perception import centre, config as C, recording as R, scoring
+from pipeline.perception import centre, config as C, noise, recording as R, scoring
 from pipeline.perception.hand import SHAPE_FIELDS, HandTracker
 
 log = logging.getLogger(__name__)
@@ -198,6 +198,7 @@ def run(args) -> int:
         estimate = {e: models[e].apply(eyes[e]["x"], eyes[e]["y"], eyes[e]["shape"]) for e in R.EYES}
         models = None
     apply_centre(eyes, models)
+    noise.add_to_eyes(eyes, cfg.noise_px, cfg.noise_seed, "babbling")
     seconds = time.perf_counter() - t0
     df = build_frames(sig, eyes, cfg, fps)
 
@@ -231,6 +232,7 @@ def run(args) -> int:
                   keyboard_notes=babble["notes"],
                   highest_note=max(babble["notes"]) if babble["notes"] else None,
                   touch_threshold=cfg.touch_threshold, tracked_point=cfg.point,
+                  tracker_noise={"px": cfg.noise_px, "seed": cfg.noise_seed},
                   hand_centre_model=None if models is None else models.to_dict(),
                   samples_dropped=sig.dropped,
                   missing_images={e: eyes[e]["missing_images"] for e in R.EYES},

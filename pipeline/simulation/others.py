@@ -186,7 +186,7 @@ class PianoHumanConfig:
     rest_position: tuple[float, ...] = (-0.28, 0.25, 0.07)  # m, world: the fingertip before and after
     pitch_range_deg: tuple[float, ...] = (-10.0, 40.0)  # the hand's pitch (knuckles' line below horizontal) allowed
     yaw_range_deg: tuple[float, ...] = (-20.0, 20.0)  # the hand's turn about the vertical allowed (0: fingers +x)
-    reference_press: float = 0.6  # share of the key travel: where the robot's hand was while its presses sounded
+    reference_press: float = 0.9  # share of the key travel: where the robot's hand was while its presses sounded
     key_margin: float = 0.012  # m: the fingertip stays this far inside the key's ends
     reference_offset: tuple[float, ...] = (0.0, 0.0, 0.005)  # m, world: added to the robot's press points
 

@@ -33,7 +33,9 @@ TRAVEL = 0.010  # m
 STIFFNESS = 150.0  # N/m
 DAMPING = 1.0  # N s/m
 PRELOAD = 0.6  # N, above the key's weight (0.2 N): a resting key sits on its top stop
-ON_FRACTION, OFF_FRACTION = 0.6, 0.3
+# a note sounds near the bottom of the travel, as a keyboard's velocity switch closes: with 0.6,
+# 58 % of the robot's touched samples sounded, against the real robot's 44 % (docs/simulation.md)
+ON_FRACTION, OFF_FRACTION = 0.9, 0.3
 FULL_VELOCITY_SPEED = 0.15  # m/s of key travel that maps to MIDI velocity 127
 
 

@@ -139,6 +139,7 @@ stages:
         - ../../pipeline/dataset/frames.py
         - ../../pipeline/perception/__init__.py
         - ../../pipeline/perception/observed.py
+        - ../../pipeline/perception/noise.py
         - ../../pipeline/perception/recording.py
         - ../../pipeline/perception/scoring.py
         - runs/params/${key}.yaml
