@@ -190,14 +190,10 @@ class Robot:
         self.joint = {i[1].decode(): i[0] for i in infos}
         self.link = {i[12].decode(): i[0] for i in infos}
         self.link["root_link"] = -1
-        self.limits = {i[1].decode(): (i[8], i[9]) for i in infos}  # rad
         self.arm = [self.joint[ARM_JOINTS[j]] for j in JOINTS]
         self.hand = self.link[HAND_LINK]
         self.head = self.link.get(HEAD_LINK)  # merged into the body when rigid_body
         self.num_joints = n
-
-    def arm_limits_deg(self) -> dict[str, tuple[float, float]]:
-        return {j: tuple(np.degrees(self.limits[ARM_JOINTS[j]])) for j in JOINTS}
 
     def reset_pose(self, arm_deg: dict[str, float] | None = None) -> None:
         pose = dict(POSE_DEG)
@@ -217,11 +213,6 @@ class Robot:
             pos, quat = s[4], s[5]
         rot = np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
         return np.array(pos), rot
-
-    def joint_positions(self) -> np.ndarray:
-        """All joint positions in index order (rad or m)."""
-        states = p.getJointStates(self.id, range(self.num_joints), physicsClientId=self.client)
-        return np.array([s[0] for s in states])
 
 
 def link_mesh(link_name: str) -> tuple[np.ndarray, np.ndarray]:
