@@ -17,7 +17,9 @@ from pipeline.capture.config import from_dict as babble_from_dict
 from pipeline.capture.reading import decoders, iter_messages
 from pipeline.cli import main
 from pipeline.errors import DataError, ParamError
-from pipeline.simulation import others, piano
+from pipeline.simulation import agents, human_body as body, piano
+from pipeline.simulation.agents import piano_human as ph
+from pipeline.simulation.observer import ObserverView
 from pipeline.simulation.scene import SceneConfig
 
 SHORT = """
@@ -147,7 +149,7 @@ def test_the_other_hand_is_in_both_views_most_of_the_time(observed, agent):
 
 def test_the_robots_own_arm_is_out_of_both_views():
     for agent in ob.AGENTS:
-        view = others.ObserverView(SceneConfig(), agent, others.PianoHumanConfig().shoulder_position)
+        view = ObserverView(SceneConfig(), agents.get(agent).figure(getattr(ob.ObserveConfig(), agent)))
         try:
             assert view.robot_hand_in_view() == {"left": False, "right": False}
             hand = view.robot_hand_position()
@@ -214,40 +216,40 @@ def test_same_seed_same_bytes_other_seed_other_path(observed, tmp_path):
 
 
 def test_the_glove_is_the_human_arms_hand():
-    arm, glove = others.hand_geometry(others.HUMAN_ARM_URDF), others.hand_geometry(others.GLOVE_URDF)
+    arm, glove = body.hand_geometry(body.HUMAN_ARM_URDF), body.hand_geometry(body.GLOVE_URDF)
     assert len(arm["boxes"]) == len(glove["boxes"]) == 4  # palm, fingers, their curled tips, thumb
     for (c1, s1), (c2, s2) in zip(arm["boxes"], glove["boxes"]):
         assert np.array_equal(c1, c2) and np.array_equal(s1, s2)
     # the glove is the robot hand's grey; nothing else of the person is grey
-    for urdf in (others.HUMAN_ARM_URDF, others.GLOVE_URDF):
+    for urdf in (body.HUMAN_ARM_URDF, body.GLOVE_URDF):
         for mat in ET.parse(urdf).getroot().findall("material"):
             rgb = [float(v) for v in mat.find("color").get("rgba").split()[:3]]
             grey = max(rgb) - min(rgb) < 0.05
-            assert grey == (mat.get("name") == others.GLOVE_MATERIAL), mat.get("name")
+            assert grey == (mat.get("name") == body.GLOVE_MATERIAL), mat.get("name")
 
 
 def test_the_arm_has_adult_lengths_and_its_own_joints():
-    root = ET.parse(others.HUMAN_ARM_URDF).getroot()
+    root = ET.parse(body.HUMAN_ARM_URDF).getroot()
     joints = {j.get("name"): j for j in root.findall("joint")}
-    assert tuple(n for n, j in joints.items() if j.get("type") == "revolute") == others.HUMAN_JOINTS
+    assert tuple(n for n, j in joints.items() if j.get("type") == "revolute") == body.HUMAN_JOINTS
     z = lambda name: float(joints[name].find("origin").get("xyz").split()[2])
     assert z("elbow") == -0.30 and z("wrist_flexion") == -0.26  # upper arm, forearm (m)
     # wrist to the middle fingertip along the curled finger: palm, proximal segment, curled tip
-    palm, fingers, tips, _ = others.hand_geometry()["boxes"]
+    palm, fingers, tips, _ = body.hand_geometry()["boxes"]
     assert 0.16 < palm[1][2] + fingers[1][2] + tips[1][0] < 0.21
 
 
 def test_the_plan_presses_each_asked_key_once_with_the_hand_where_the_robots_was():
-    cfg = others.PianoHumanConfig(melody=(60, 64, 67), jitter=0.0)
+    cfg = ph.PianoHumanConfig(melody=(60, 64, 67), jitter=0.0)
     kp = (-0.33, 0.32, 0.026)  # the babbling's default keyboard
-    path, asked = others.piano_plan(cfg, kp, np.random.default_rng(0), reference_points())
+    path, asked = ph.piano_plan(cfg, kp, np.random.default_rng(0), reference_points())
     assert [a[1] for a in asked] == [60, 64, 67] and [a[2] for a in asked] == [0, 2, 4]
-    top = kp[2] + others.hand_geometry()["fingertip"][1]
+    top = kp[2] + body.hand_geometry()["fingertip"][1]
     for t, note, key, pose in asked:
         down = path.at(t + cfg.press_time + cfg.hold / 2)
         assert down[2] == pytest.approx(top - cfg.press_depth)
         # the fingertip on its key, clear of the neighbours
-        assert abs(down[1] - others.key_top(key, kp)[1]) <= piano.KEY_PITCH / 2 - 0.007 - others.SIDE_CLEARANCE + 1e-9
+        assert abs(down[1] - body.key_top(key, kp)[1]) <= piano.KEY_PITCH / 2 - 0.007 - ph.SIDE_CLEARANCE + 1e-9
         assert path.at(t)[2] > top + cfg.hover_height - 1e-9
         target = np.asarray(REFERENCE[key]) + np.asarray(cfg.reference_offset)
         assert np.allclose(pose["target"], target)
@@ -256,30 +258,30 @@ def test_the_plan_presses_each_asked_key_once_with_the_hand_where_the_robots_was
             assert pose["error_m"] < 0.005
         assert pose["error_m"] < 0.03
         # the pose's hand centre is the glove's centre with the fingertip at the key's bottom stop
-        rot = others.playing_rotation(pose["pitch_deg"], pose["yaw_deg"])
-        tip_link, radius = others.hand_geometry()["fingertip"]
-        centre = pose["fingertip"] + rot @ (others.hand_centre() - tip_link)
+        rot = body.playing_rotation(pose["pitch_deg"], pose["yaw_deg"])
+        tip_link, radius = body.hand_geometry()["fingertip"]
+        centre = pose["fingertip"] + rot @ (body.hand_centre() - tip_link)
         assert np.allclose(centre, pose["centre"]) and pose["fingertip"][2] == pytest.approx(kp[2] - piano.TRAVEL + radius)
     assert path.duration == pytest.approx(cfg.duration())
     with pytest.raises(ValueError):
-        others.piano_plan(others.PianoHumanConfig(melody=(72,)), kp, np.random.default_rng(0), reference_points())
+        ph.piano_plan(ph.PianoHumanConfig(melody=(72,)), kp, np.random.default_rng(0), reference_points())
 
 
 def test_press_points_are_the_robots_press_bottoms(tmp_path):
-    ref = ob.robot_press_points(write_reference(tmp_path / "b.mcap"), 0.9)
+    ref = ph.robot_press_points(write_reference(tmp_path / "b.mcap"), 0.9)
     assert set(ref) == set(REFERENCE)
     for k, r in ref.items():
         assert r["samples"] == 6 and np.linalg.norm(r["point"] - REFERENCE[k]) < 0.004
-    assert ob.robot_press_points(tmp_path / "b.mcap", 1.0) == {}  # no press reaches the whole travel here
+    assert ph.robot_press_points(tmp_path / "b.mcap", 1.0) == {}  # no press reaches the whole travel here
     cfg = ob.from_params({"observe": {"piano_human": {"melody": [60, 72]}}})
     with pytest.raises(DataError) as err:
-        ob.press_points_for(cfg, ref, tmp_path / "b.mcap")
+        ph.press_points_for(cfg.piano_human, ref, tmp_path / "b.mcap")
     assert "melody[1]" in str(err.value) and "key 7" in str(err.value)
     with pytest.raises(DataError):
-        ob.robot_press_points(tmp_path / "none.mcap", 0.9)
+        ph.robot_press_points(tmp_path / "none.mcap", 0.9)
     (tmp_path / "bad.mcap").write_bytes(b"not an mcap")
     with pytest.raises(DataError):
-        ob.robot_press_points(tmp_path / "bad.mcap", 0.9)
+        ph.robot_press_points(tmp_path / "bad.mcap", 0.9)
 
 
 def test_the_hand_centre_lands_on_the_press_points(observed):
@@ -338,7 +340,7 @@ def test_unknown_key_and_defaults(tmp_path, extra, key):
 def test_bad_params_name_the_key(section, key):
     with pytest.raises(ParamError) as err:
         cfg = ob.from_params({"observe": section})
-        ob.check_reach(cfg, babble_from_dict({}), reference_points())
+        ph.check_reach(cfg.piano_human, babble_from_dict({}).keyboard_position, reference_points())
     assert err.value.key == key
 
 
