@@ -65,7 +65,7 @@ stages:
       - data/raw/others/piano_human.mcap
       - data/raw/others/free_motion.mcap
   track_others:
-    foreach: [piano_human, free_motion]
+    foreach: ${observe.agents}  # params.yaml's list: track_others@piano_human, track_others@free_motion
     do:
       cmd: python -m pipeline track --params params.yaml --input data/raw/others/${item}.mcap --frames data/processed/others/${item}.parquet --metrics reports/metrics/tracking_${item}.json --babbling-frames data/processed/frames.parquet
       deps:
@@ -286,6 +286,8 @@ stages:
       - reports/metrics/prediction.json
       - reports/metrics/imitation.json
       - pipeline/evaluation/summary.py
+      - pipeline/simulation/__init__.py
+      - pipeline/simulation/agents  # the observed agents' names (an unknown one is named)
       - pipeline/io.py
       - pipeline/errors.py
     outs:
@@ -644,6 +646,8 @@ stages:
       - pipeline/report
       - pipeline/evaluation/metrics.py
       - pipeline/evaluation/summary.py
+      - pipeline/simulation/__init__.py
+      - pipeline/simulation/agents  # summary.py: the observed agents' names
       - pipeline/evaluation/compare.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py

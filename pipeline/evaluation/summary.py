@@ -21,6 +21,7 @@ from pathlib import Path
 
 from pipeline.errors import DataError
 from pipeline.io import field, read_json, write_json, write_text
+from pipeline.simulation.agents import check_name
 
 log = logging.getLogger(__name__)
 
@@ -32,11 +33,16 @@ PAPER = {
     "reconstruction_partial": {"q": (1.39, "≈ 2.24 deg"), "v": (0.05, "≈ 1.85 px"), "p": (9.42, ""),
                                "s": (3.95, ""), "u": (2.32, "≈ 2.89 deg/s")},
     "prediction_self": {"one_step": (0.21, "< 4 px"), "multi_step_50": (0.42, "< 5 px after 50 steps")},
-    "prediction_others": {"piano_human": (0.64, "≈ 6 px"), "free_motion": (0.69, "≈ 6 px")},
+    "prediction_others": {"piano_human": (0.64, "≈ 6 px"), "free_motion": (0.69, "≈ 6 px")},  # by agent
     "imitation": {"babbling": (0.48, "≈ 5 px"), "piano_human": (0.13, "≈ 3 px"),
                   "babbling_cartesian": (1.07, "")},
 }
 
+# the paper's others' rows (Table 3), by observed agent (pipeline/simulation/agents); any other agent
+# scored gets a row of its own, with no paper number
+OTHERS_LABELS = {"piano_human": "Piano playing", "free_motion": "Free motion (the paper: Imperial-PRL-KSC)"}
+
+NO_PAPER = (None, "")  # a row the paper has no number for
 
 # the babbling.json statistics that must be in tolerance for a row's MSE% to be on the paper's scale
 SCALE = {"q": ["range.q"], "v": ["range.v"], "p": ["share.touch"], "s": ["share.sound"], "u": ["range.u"],
@@ -88,6 +94,8 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
             verdict = "not run"
         elif matches is False:
             verdict = "different scale"
+        elif paper[0] is None:
+            verdict = "not in the paper"
         elif matches is None:
             verdict = "scale not checked"
         else:
@@ -139,16 +147,19 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
         if out[-1]["baselines"]:  # the baselines are scored at step h: compare them with ours at step h
             out[-1]["loses_to"] = [k for k, b in out[-1]["baselines"].items() if b["mse_percent"] < m["mse_percent"]]
     task = "Prediction of others' motion"
-    for name, label in (("piano_human", "Piano playing"), ("free_motion", "Free motion (the paper: Imperial-PRL-KSC)")):
-        other = None if prediction is None else prediction.get("others", {}).get(name)
+    scored = {} if prediction is None else prediction.get("others", {})
+    for name in scored:  # an agent the registry does not know: named, never dropped
+        check_name(name, pred_src, "observe.agents")
+    for name in [*OTHERS_LABELS, *sorted(set(scored) - set(OTHERS_LABELS))]:  # the paper's rows, then the rest
+        label, other = OTHERS_LABELS.get(name, name.replace("_", " ")), scored.get(name)
         if other is None:
-            add(task, label, PAPER["prediction_others"][name], None, scale="prediction")
+            add(task, label, PAPER["prediction_others"].get(name, NO_PAPER), None, scale="prediction")
         else:
             units = f"{other['one_step']['px_mean']:.1f} px"
             outside = (other.get("outside_babbled_range") or {}).get("share")
             if outside is not None:
                 units += f"; {100 * outside:.1f} % of samples outside the babbled range"
-            add(task, label, PAPER["prediction_others"][name], other["one_step"]["mse_percent"],
+            add(task, label, PAPER["prediction_others"].get(name, NO_PAPER), other["one_step"]["mse_percent"],
                 units, baselines=_baselines(other["one_step"].get("baselines")), scale="prediction")
             out[-1]["outside_babbled_range"] = outside
             if other["one_step"].get("within_1std"):
@@ -238,7 +249,7 @@ def markdown(table: list[dict]) -> str:
     for r in table:
         task = r["task"] if r["task"] != last else ""
         last = r["task"]
-        paper = f"{r['paper']:.2f} %" + (f" ({r['paper_units']})" if r["paper_units"] else "")
+        paper = "-" if r["paper"] is None else f"{r['paper']:.2f} %" + (f" ({r['paper_units']})" if r["paper_units"] else "")
         if r["ours"] is None:
             lines.append(f"| {task} | {r['measure']} | {paper} | not run | | | | |")
             continue

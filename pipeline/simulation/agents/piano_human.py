@@ -115,7 +115,7 @@ def piano_plan(cfg: PianoHumanConfig, keyboard_position, rng: np.random.Generato
 
     ``press_points``: key index -> where the hand centre should be at the bottom of a press
     of that key (world, m): the robot's own hand centre when it pressed that key in its
-    babbling (``observe.robot_press_points``), so that matching the demonstrator's hand in
+    babbling (``robot_press_points``), so that matching the demonstrator's hand in
     the image means pressing the same key. Each press's pose is ``press_pose``'s.
 
     Note i's period starts at lead_in + i note_period (PAUSE before it, the fingertip leaves
