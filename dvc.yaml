@@ -161,6 +161,7 @@ stages:
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
@@ -208,6 +209,7 @@ stages:
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - pipeline/capture/__init__.py
@@ -299,6 +301,7 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
@@ -337,6 +340,7 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/perception/scoring.py
       - data/raw/babbling.mcap
       - data/processed/frames.parquet
@@ -374,6 +378,7 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/perception/scoring.py
       - reports/predictions
       - pipeline/report/__init__.py
@@ -409,6 +414,7 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/perception/scoring.py
       - reports/imitation
       - pipeline/report/__init__.py
@@ -561,6 +567,7 @@ stages:
         - pipeline/perception/__init__.py
         - pipeline/perception/observed.py
         - pipeline/perception/noise.py
+        - pipeline/perception/trackers.py
         - pipeline/perception/recording.py
         - pipeline/perception/scoring.py
         - data/comparison/params/${item}.yaml
@@ -647,6 +654,7 @@ stages:
       - pipeline/evaluation/compare.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
       - pipeline/evaluation/reconstruct.py
       - pipeline/dataset/matfile.py
       - pipeline/dataset/normalisation.py

@@ -73,6 +73,7 @@ evaluate:
 
 # --- track: hand tracking and the frames table (pipeline/perception/config.py) ----------
 track:
+  tracker: grey_blob     # pipeline/perception/trackers.py: grey colour blob + Lucas-Kanade corners (perception/hand.py)
   touch_threshold: 0.01  # on the mean taxel activation: touch = mean > threshold
   max_chroma: 4          # hand colour: grey, max(RGB) - min(RGB) <= this
   min_value: 50          # ... and max(RGB) in [min_value, max_value]

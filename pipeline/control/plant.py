@@ -18,13 +18,11 @@ from pipeline.capture.config import BabbleConfig
 from pipeline.capture.record import scene_config
 from pipeline.layout import JOINTS
 from pipeline.perception.config import TrackConfig
-from pipeline.perception.hand import HandTracker
+from pipeline.perception import trackers
 from pipeline.perception.noise import TrackerNoise
 from pipeline.simulation.cameras import EYES, HEIGHT, WIDTH
 from pipeline.simulation.robot import SPEED_LIMIT_DEG_S
 from pipeline.simulation.scene import Scene, View
-
-SIDE = {"left": "L", "right": "R"}
 
 
 @dataclass
@@ -57,7 +55,7 @@ class Plant:
         self.scene = Scene(cfg)
         self.view = View(cfg)
         self.eyes = self.view.eyes
-        self.trackers: dict[str, HandTracker] = {}
+        self.trackers: dict[str, trackers.Tracker] = {}
         self.noise: dict[str, TrackerNoise] = {}
         self.runs = 0  # runs started: each run's tracker noise is its own stream
         self.t0 = 0.0
@@ -74,7 +72,7 @@ class Plant:
         for k in s.piano.keys:
             p.resetJointState(s.piano.id, k, 0.0, 0.0, physicsClientId=s.physics)
         s.piano.sounding = [False] * len(s.piano.keys)
-        self.trackers = {eye: HandTracker(self.track, None if self.centre_model is None else self.centre_model[eye])
+        self.trackers = {eye: trackers.make(self.track, None if self.centre_model is None else self.centre_model[eye])
                          for eye in EYES}
         self.noise = {eye: TrackerNoise(self.track.noise_px, self.track.noise_seed, f"plant/{self.runs}/{eye}")
                       for eye in EYES}

@@ -16,6 +16,7 @@ POINTS = ("centre", "centroid", "features")
 
 @dataclass(frozen=True)
 class TrackConfig:
+    tracker: str = "grey_blob"  # pipeline/perception/trackers.py: REGISTRY
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1): touch = mean > threshold
     # hand colour: the hand is grey (R = G = B up to shading) against white, cream keys, a
     # dark case and a red arm

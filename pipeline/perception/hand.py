@@ -24,7 +24,9 @@ from pipeline.perception.config import TrackConfig
 
 
 @dataclass(frozen=True)
-class Observation:
+class Sighting:
+    """One frame's sighting of the hand by a tracker (one eye)."""
+
     x: float  # px, NaN when lost
     y: float
     lost: bool
@@ -68,7 +70,9 @@ def hand_mask(bgr: np.ndarray, cfg: TrackConfig) -> np.ndarray:
 
 
 class HandTracker:
-    """Feed the frames of one eye in time order: ``update(bgr) -> Observation``."""
+    """Feed the frames of one eye in time order: ``update(bgr) -> Sighting``."""
+
+    name = "grey_blob"  # track.tracker
 
     def __init__(self, cfg: TrackConfig, centre_model=None):
         self.cfg = cfg
@@ -79,10 +83,10 @@ class HandTracker:
         self._lk = dict(winSize=(cfg.lk_window, cfg.lk_window), maxLevel=cfg.lk_levels,
                         criteria=(cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 30, 0.01))
 
-    def _lost(self, gray) -> Observation:
+    def _lost(self, gray) -> Sighting:
         self.prev_gray, self.prev_pts, self.prev_centre = gray, None, None
         nan = float("nan")
-        return Observation(nan, nan, True, False, 0, 0, nan, nan, False)
+        return Sighting(nan, nan, True, False, 0, 0, nan, nan, False)
 
     def _follow(self, gray, guess_shift, labels) -> np.ndarray:
         """Tracked points that pass the forward-backward check and land on a blob."""
@@ -102,7 +106,7 @@ class HandTracker:
         ok &= labels[yi, xi] > 0
         return pts[ok]
 
-    def update(self, bgr: np.ndarray) -> Observation:
+    def update(self, bgr: np.ndarray) -> Sighting:
         cfg = self.cfg
         gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
         n, labels, stats, cents = cv2.connectedComponentsWithStats(hand_mask(bgr, cfg), connectivity=8)
@@ -164,11 +168,11 @@ class HandTracker:
         px, py = cx + 0.5, cy + 0.5
         if self.centre_model is not None:
             px, py = (float(a[0]) for a in self.centre_model.apply(np.array([px]), np.array([py]), shape[None]))
-        return Observation(px, py, False, edge, int(region.sum()), int(len(pts)),
+        return Sighting(px, py, False, edge, int(region.sum()), int(len(pts)),
                            fx + 0.5, fy + 0.5, redetected, shape, cx + 0.5, cy + 0.5)
 
 
-def track_sequence(frames, cfg: TrackConfig, centre_model=None) -> list[Observation]:
+def track_sequence(frames, cfg: TrackConfig, centre_model=None) -> list[Sighting]:
     """Track the hand over an iterable of BGR frames of one eye."""
     tracker = HandTracker(cfg, centre_model)
     return [tracker.update(f) for f in frames]

@@ -20,7 +20,8 @@ from pipeline.dataset import frames as F
 from pipeline.errors import DataError
 from pipeline.io import sha256, write_json
 from pipeline.perception import centre, config as C, noise, recording as R, scoring
-from pipeline.perception.hand import SHAPE_FIELDS, HandTracker
+from pipeline.perception import trackers
+from pipeline.perception.hand import SHAPE_FIELDS
 
 log = logging.getLogger(__name__)
 
@@ -53,7 +54,7 @@ def track_eye(path: str, eye: str, cfg: C.TrackConfig, position: int = 0, progre
     from tqdm import tqdm
 
     cv2.setNumThreads(1)  # one process per eye already fills the cores
-    tracker = HandTracker(cfg)
+    tracker = trackers.make(cfg)
     out = {k: [] for k in ("time_ns", "x", "y", "lost", "edge", "pixels", "fx", "fy", "redetected", "shape")}
     for t, img in tqdm(R.iter_images(path, eye), desc=f"track {eye}", unit="frame", position=position,
                        disable=not progress, mininterval=2.0):
@@ -172,6 +173,7 @@ def build_frames(sig: R.Signals, eyes: dict, cfg: C.TrackConfig, fps: float):
 
 def run(args) -> int:
     cfg = C.load(args.params)
+    trackers.check(cfg, args.params)
     log.info("track params: %s", cfg)
     path = Path(args.input)
     if R.observe_info(R.check(path, topics=[])["metadata"]) is not None:  # another agent, observed

@@ -140,6 +140,7 @@ stages:
         - ../../pipeline/perception/__init__.py
         - ../../pipeline/perception/observed.py
         - ../../pipeline/perception/noise.py
+        - ../../pipeline/perception/trackers.py
         - ../../pipeline/perception/recording.py
         - ../../pipeline/perception/scoring.py
         - runs/params/${key}.yaml

@@ -206,3 +206,14 @@ def test_cli_reports_a_bad_recording_without_a_traceback(tracked, tmp_path, caps
     err = capsys.readouterr().err
     assert rc == 2 and "empty.mcap" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["empty.mcap"]
+
+
+def test_the_tracker_is_chosen_by_name_and_an_unknown_one_is_refused(tmp_path):
+    from pipeline.perception import trackers
+    from pipeline.perception.hand import HandTracker
+
+    assert isinstance(trackers.make(C.TrackConfig()), HandTracker)
+    p = tmp_path / "params.yaml"
+    p.write_text("track:\n  tracker: sift\n")
+    with pytest.raises(ParamError, match=r"track.tracker.*unknown tracker 'sift'.*grey_blob"):
+        trackers.check(C.load(p), str(p))
