@@ -162,6 +162,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
@@ -210,6 +211,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - pipeline/capture/__init__.py
@@ -302,6 +304,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
@@ -341,6 +344,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - data/raw/babbling.mcap
       - data/processed/frames.parquet
@@ -379,6 +383,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - reports/predictions
       - pipeline/report/__init__.py
@@ -415,6 +420,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - reports/imitation
       - pipeline/report/__init__.py
@@ -568,6 +574,7 @@ stages:
         - pipeline/perception/observed.py
         - pipeline/perception/noise.py
         - pipeline/perception/trackers.py
+        - pipeline/perception/stereo.py
         - pipeline/perception/recording.py
         - pipeline/perception/scoring.py
         - data/comparison/params/${item}.yaml
@@ -655,6 +662,7 @@ stages:
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/evaluation/reconstruct.py
       - pipeline/dataset/matfile.py
       - pipeline/dataset/normalisation.py

@@ -3,7 +3,7 @@
 `python -m pipeline track --input data/raw/others/piano_human.mcap --frames
 data/processed/others/piano_human.parquet --metrics reports/metrics/tracking_piano_human.json`:
 the track stage sees the recording's `observe` metadata and comes here. The same tracker
-(HandTracker, the same `track:` params) follows the other agent's grey-gloved hand through
+(the same tracker and `track:` params, pipeline/perception/stereo.py) follows the other agent's grey-gloved hand through
 the robot's two eyes; the ground truth fills ``v_true`` and scores it, as for the babbling.
 
 The observed table: one row per sample, the frames schema's columns for the features in
@@ -23,7 +23,7 @@ import pandas as pd
 from pipeline.dataset import frames as F, tables
 from pipeline.errors import DataError
 from pipeline.io import sha256, write_json
-from pipeline.perception import noise, recording as R, scoring
+from pipeline.perception import recording as R, scoring, stereo
 
 log = logging.getLogger(__name__)
 
@@ -139,46 +139,48 @@ def outside_range(v: np.ndarray, ranges: dict | None) -> dict | None:
                           "[min, max] (data/processed/frames.parquet)"}
 
 
-def run(args, cfg, path: Path, checked: dict, track_eyes, align) -> int:
+def run(args, cfg, path: Path, checked: dict) -> int:
     """The track stage for an observation (called by pipeline.perception.track.run)."""
-    from pipeline.perception import track as T
-
     info = R.observe_info(checked["metadata"])
     agent = info["agent"] or path.stem
     if info["sample_rate"] is None:
         raise DataError(path, "the `observe` metadata has no scene sample_rate", column="observe")
     fps = float(info["sample_rate"])
-    frames_path = args.frames or default_paths(agent)["frames"]
-    metrics_path = args.metrics or default_paths(agent)["metrics"]
     t0 = time.perf_counter()
     sig = R.read_observed_signals(path)
-    if len(sig.time_ns) == 0:
-        raise DataError(path, "no sample holds both /ground_truth/hand and /piano/keys")
-    if (sig.note >= 0).any() and info["notes"] and not set(sig.note[sig.note >= 0]) <= set(info["notes"]):
-        raise DataError(path, "a sounding note is not one of the keyboard's notes", column="/piano/keys")
+    stereo.check_signals(path, sig, info["notes"], "no sample holds both /ground_truth/hand and /piano/keys")
     models, centre_report, ranges = babbling_reference(getattr(args, "babbling_frames", None), cfg)
     if not centre_report["applied"]:
         log.warning("hand-centre model not applied: %s", centre_report["why_not"])
-    tracked = track_eyes(path, cfg)
-    eyes = {e: align(path, e, tracked[e], sig.time_ns) for e in R.EYES}
-    T.apply_centre(eyes, models if centre_report.get("applied") else None)
-    noise.add_to_eyes(eyes, cfg.noise_px, cfg.noise_seed, agent)
+    eyes = stereo.tracked(path, sig.time_ns, cfg)
+    stereo.finish(eyes, models if centre_report.get("applied") else None, cfg, agent)
     seconds = time.perf_counter() - t0
-    use_features = cfg.point == "features"
-    v = np.stack([eyes[e][("fx" if use_features else "x") if ax == 0 else ("fy" if use_features else "y")]
-                  for e in R.EYES for ax in (0, 1)], axis=1)
-    lost = np.stack([eyes[e]["lost"] | (use_features & ~np.isfinite(eyes[e]["fx"])) for e in R.EYES], axis=1)
-    v[np.repeat(lost, 2, axis=1)] = np.nan
-    df = to_frame({
+    v, lost = stereo.v_and_lost(eyes, cfg)
+    df = observed_frame(sig, eyes, v, lost, fps)
+    metrics = score(sig, eyes, v, lost, models, centre_report, ranges)
+    metrics.update(counts(info, sig, eyes, agent, cfg, len(df), seconds))
+    frames_path = args.frames or default_paths(agent)["frames"]
+    tables.write_table(frames_path, df, observed_meta(info, sig, eyes, agent, cfg, path, fps, len(df)))
+    write_json(args.metrics or default_paths(agent)["metrics"], metrics)
+    log_scores(metrics, agent, frames_path)
+    return 0
+
+
+def observed_frame(sig, eyes: dict, v: np.ndarray, lost: np.ndarray, fps: float) -> pd.DataFrame:
+    return to_frame({
         "sample": np.rint(sig.time_ns * fps / 1e9).astype(np.int64), "time": sig.time_ns / 1e9, "v": v,
         "v_true": np.stack([sig.truth[e][k] for e in R.EYES for k in ("u", "v")], axis=1),
         "v_features": np.stack([eyes[e][k] for e in R.EYES for k in ("fx", "fy")], axis=1),
-        "lost": lost, "edge": np.stack([eyes[e]["edge"] for e in R.EYES], axis=1),
+        "lost": lost, "edge": stereo.eye_columns(eyes, "edge"),
         "in_view": np.stack([sig.truth[e]["in_view"] for e in R.EYES], axis=1),
-        "hand_pixels": np.stack([eyes[e]["pixels"] for e in R.EYES], axis=1),
+        "hand_pixels": stereo.eye_columns(eyes, "pixels"),
         "s": sig.note,
     })
 
+
+def score(sig, eyes: dict, v: np.ndarray, lost: np.ndarray, models, centre_report: dict, ranges) -> dict:
+    """Against this hand's centre on every frame; what the robot's hand-centre model would make of
+    this hand when it is not applied; the share outside the babbled range."""
     metrics = scoring.score({e: (v[:, 2 * i], v[:, 2 * i + 1], lost[:, i], eyes[e]["edge"], eyes[e]["fx"],
                                  eyes[e]["fy"], sig.truth[e], eyes[e]["bx"], eyes[e]["by"])
                              for i, e in enumerate(R.EYES)}, "every frame (nothing of this recording is fitted)")
@@ -191,23 +193,32 @@ def run(args, cfg, path: Path, checked: dict, track_eyes, align) -> int:
             **{k: here["overall"]["mesh_centroid"][k] for k in ("median_px", "p95_px", "frames")}}
     metrics["centre_model"] = centre_report
     metrics["babbled_range"] = outside_range(v, ranges)
+    return metrics
+
+
+def counts(info: dict, sig, eyes: dict, agent: str, cfg, frames: int, seconds: float) -> dict:
     asked = [int(a["note"]) for a in info["notes_asked"]]
     played = [n for _, n, _ in sig.note_ons]
-    metrics.update({"agent": agent, "point": cfg.point, "frames": len(df),
-                    "redetections": {e: int(eyes[e]["redetected"].sum()) for e in R.EYES},
-                    "seconds": round(seconds, 2), "frames_per_second": round(2 * len(df) / seconds, 1),
-                    "notes": {"asked": len(asked), "played": len(played),
-                              "played_as_asked": _played_as_asked(asked, played)}})
-    meta = {"kind": KIND, "agent": agent, "fps": fps, "total_frames": len(df),
+    return {"agent": agent, "point": cfg.point, "frames": frames,
+            "redetections": {e: int(eyes[e]["redetected"].sum()) for e in R.EYES},
+            "seconds": round(seconds, 2), "frames_per_second": round(2 * frames / seconds, 1),
+            "notes": {"asked": len(asked), "played": len(played),
+                      "played_as_asked": _played_as_asked(asked, played)}}
+
+
+def observed_meta(info: dict, sig, eyes: dict, agent: str, cfg, path: Path, fps: float, frames: int) -> dict:
+    return {"kind": KIND, "agent": agent, "fps": fps, "total_frames": frames,
             "notes": [{"time": round(t / 1e9, 6), "note": n, "velocity": vel} for t, n, vel in sig.note_ons],
             "notes_asked": info["notes_asked"], "source": str(path), "source_sha256": sha256(path),
             "seed": info["seed"], "keyboard_notes": info["notes"], "tracked_point": cfg.point,
             "tracker_noise": {"px": cfg.noise_px, "seed": cfg.noise_seed},
             "samples_dropped": sig.dropped, "missing_images": {e: eyes[e]["missing_images"] for e in R.EYES},
             "codebase": "pipeline.perception.observed", "features": features_info()}
-    tables.write_table(frames_path, df, meta)
-    write_json(metrics_path, metrics)
-    log.info("%s: tracked %d samples x 2 eyes in %.1f s -> %s", agent, len(df), seconds, frames_path)
+
+
+def log_scores(metrics: dict, agent: str, frames_path) -> None:
+    log.info("%s: tracked %d samples x 2 eyes in %.1f s -> %s", agent, metrics["frames"], metrics["seconds"],
+             frames_path)
     for e in (*R.EYES, "overall"):
         m = metrics[e]
         vis, mesh = m["visible"], m["mesh_centroid"]
@@ -216,10 +227,9 @@ def run(args, cfg, path: Path, checked: dict, track_eyes, align) -> int:
                  _px(mesh["median_px"]), _px(mesh["p95_px"]), _px(vis["median_px"]), _px(vis["p95_px"]))
     if metrics["babbled_range"] is not None:
         log.info("samples outside the babbled tracked v range: %s", _pct(metrics["babbled_range"]["share_outside"]))
-    if asked:
-        log.info("notes asked %d, played %d, played as asked %d", len(asked), len(played),
-                 metrics["notes"]["played_as_asked"])
-    return 0
+    if metrics["notes"]["asked"]:
+        log.info("notes asked %d, played %d, played as asked %d", metrics["notes"]["asked"],
+                 metrics["notes"]["played"], metrics["notes"]["played_as_asked"])
 
 
 def _px(x) -> str:

@@ -1,7 +1,8 @@
 """`track`: babbling MCAP -> data/processed/frames.parquet (+ meta/) and tracking metrics.
 
-Each eye is tracked in its own process (the eyes are independent). The ground truth is read
-only to fill the ``v_true`` columns and to score the tracker; the tracker never sees it.
+Both eyes are tracked by ``pipeline.perception.stereo``. The ground truth is read only to fill
+the ``v_true`` columns, to fit the hand-centre model on the calibration part and to score the
+tracker; the tracker never sees it.
 Everything is computed before anything is written, so a bad input leaves no output.
 A recording of another agent (an `observe` metadata record: pipeline/capture/observe.py) is
 tracked by pipeline.perception.observed into an observed table instead.
@@ -15,13 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import workers
 from pipeline.dataset import frames as F
-from pipeline.errors import DataError
 from pipeline.io import sha256, write_json
-from pipeline.perception import centre, config as C, noise, recording as R, scoring
-from pipeline.perception import trackers
-from pipeline.perception.hand import SHAPE_FIELDS
+from pipeline.perception import centre, config as C, recording as R, scoring, stereo, trackers
 
 log = logging.getLogger(__name__)
 
@@ -41,58 +38,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--babbling-frames", default=None,
                         help="for an observation: the babbling's frames table, whose metadata holds the hand-centre "
                              "model applied (and whose tracked v range the observation is compared with)")
-
-
-NO_SHAPE = np.full(len(SHAPE_FIELDS), np.nan)
-
-
-def track_eye(path: str, eye: str, cfg: C.TrackConfig, position: int = 0, progress: bool = True) -> dict:
-    """Track the hand through one eye's images: arrays keyed by log time order. ``x``, ``y``
-    are the blob's centroid, ``shape`` its SHAPE_FIELDS (the hand-centre model is applied
-    after, by the stage)."""
-    import cv2
-    from tqdm import tqdm
-
-    cv2.setNumThreads(1)  # one process per eye already fills the cores
-    tracker = trackers.make(cfg)
-    out = {k: [] for k in ("time_ns", "x", "y", "lost", "edge", "pixels", "fx", "fy", "redetected", "shape")}
-    for t, img in tqdm(R.iter_images(path, eye), desc=f"track {eye}", unit="frame", position=position,
-                       disable=not progress, mininterval=2.0):
-        o = tracker.update(img)
-        for k, v in (("time_ns", t), ("x", o.x), ("y", o.y), ("lost", o.lost), ("edge", o.edge),
-                     ("pixels", o.pixels), ("fx", o.feature_x), ("fy", o.feature_y), ("redetected", o.redetected),
-                     ("shape", NO_SHAPE if o.shape is None else o.shape)):
-            out[k].append(v)
-    return {k: np.asarray(v) for k, v in out.items()}
-
-
-def track_eyes(path, cfg: C.TrackConfig, progress: bool = True) -> dict:
-    path = str(path)
-    if cfg.workers == 1:
-        return {eye: track_eye(path, eye, cfg, i, progress) for i, eye in enumerate(R.EYES)}
-    tasks = [(path, eye, cfg, i, progress) for i, eye in enumerate(R.EYES)]
-    results = workers.run(track_eye, tasks, cfg.workers, labels=[f"the {eye} eye" for eye in R.EYES])
-    return dict(zip(R.EYES, results))
-
-
-def _align(path, eye: str, tracked: dict, times: np.ndarray) -> dict:
-    """The eye's results at the signal samples' times; a sample without an image is lost."""
-    idx = {int(t): i for i, t in enumerate(tracked["time_ns"])}
-    missing = [t for t in times if int(t) not in idx]
-    if len(missing) == len(times):
-        raise DataError(path, f"topic '{R.image_topic(eye)}' has no image at any sample time", column=R.image_topic(eye))
-    n = len(times)
-    out = {"x": np.full(n, np.nan), "y": np.full(n, np.nan), "fx": np.full(n, np.nan), "fy": np.full(n, np.nan),
-           "lost": np.ones(n, bool), "edge": np.zeros(n, bool), "pixels": np.zeros(n, np.int64),
-           "redetected": np.zeros(n, bool), "shape": np.full((n, len(SHAPE_FIELDS)), np.nan)}
-    for j, t in enumerate(times):
-        i = idx.get(int(t))
-        if i is None:
-            continue
-        for k in out:
-            out[k][j] = tracked[k][i]
-    out["missing_images"] = len(missing)
-    return out
 
 
 def held_out(n: int, blocks: int, share: float) -> np.ndarray:
@@ -136,23 +81,10 @@ def fit_centre(eyes: dict, truth: dict, cfg: C.TrackConfig, holdout: np.ndarray)
     return centre.EyeModels(models), report
 
 
-def apply_centre(eyes: dict, models) -> None:
-    """``x``, ``y`` become the estimated hand centre; the blob centroid stays as ``bx``, ``by``."""
-    for e in R.EYES:
-        ey = eyes[e]
-        ey["bx"], ey["by"] = ey["x"].copy(), ey["y"].copy()
-        if models is not None:
-            ey["x"], ey["y"] = models[e].apply(ey["bx"], ey["by"], ey["shape"])
-
-
 def build_frames(sig: R.Signals, eyes: dict, cfg: C.TrackConfig, fps: float):
     """The frames DataFrame from the signals and both eyes' tracks."""
     n = len(sig.time_ns)
-    use_features = cfg.point == "features"
-    v = np.stack([eyes[e]["fx" if use_features else "x"] if ax == 0 else eyes[e]["fy" if use_features else "y"]
-                  for e in R.EYES for ax in (0, 1)], axis=1)
-    lost = np.stack([eyes[e]["lost"] | (use_features & ~np.isfinite(eyes[e]["fx"])) for e in R.EYES], axis=1)
-    v[np.repeat(lost, 2, axis=1)] = np.nan  # never a stale or zero position
+    v, lost = stereo.v_and_lost(eyes, cfg)
     values = {
         "sample": np.rint(sig.time_ns * fps / 1e9).astype(np.int64),
         "time": sig.time_ns / 1e9,
@@ -160,9 +92,9 @@ def build_frames(sig: R.Signals, eyes: dict, cfg: C.TrackConfig, fps: float):
         "q": sig.q_deg, "v": v,
         "v_true": np.stack([sig.truth[e][k] for e in R.EYES for k in ("u", "v")], axis=1),
         "v_features": np.stack([eyes[e][k] for e in R.EYES for k in ("fx", "fy")], axis=1),
-        "lost": lost, "edge": np.stack([eyes[e]["edge"] for e in R.EYES], axis=1),
+        "lost": lost, "edge": stereo.eye_columns(eyes, "edge"),
         "in_view": np.stack([sig.truth[e]["in_view"] for e in R.EYES], axis=1),
-        "hand_pixels": np.stack([eyes[e]["pixels"] for e in R.EYES], axis=1),
+        "hand_pixels": stereo.eye_columns(eyes, "pixels"),
         "p": (sig.touch_mean > cfg.touch_threshold).astype(np.int64),
         "touch_mean": sig.touch_mean,
         "s": sig.note, "u": sig.u_deg_s,
@@ -179,31 +111,49 @@ def run(args) -> int:
     if R.observe_info(R.check(path, topics=[])["metadata"]) is not None:  # another agent, observed
         from pipeline.perception import observed
 
-        return observed.run(args, cfg, path, R.check(path, topics=R.OBSERVED_TOPICS), track_eyes, _align)
+        return observed.run(args, cfg, path, R.check(path, topics=R.OBSERVED_TOPICS))
     args.frames = args.frames or "data/processed/frames.parquet"
     args.metrics = args.metrics or "reports/metrics/tracking.json"
-    checked = R.check(path)
-    babble = R.babble_info(checked["metadata"])
-    fps = float(babble["sample_rate"] or 4.0)
+    babble, sig = load(path)
     t0 = time.perf_counter()
+    eyes, holdout, models, centre_report, estimate = track(path, sig, cfg)
+    seconds = time.perf_counter() - t0
+    df = build_frames(sig, eyes, cfg, float(babble["sample_rate"] or 4.0))
+    metrics = score(df, eyes, sig, cfg, holdout, models, centre_report, estimate, seconds)
+    F.write(args.frames, args.meta_dir, df, frames_meta(path, babble, sig, eyes, cfg, models, len(df)))
+    write_json(args.metrics, metrics)
+    log_scores(metrics)
+    return 0
+
+
+def load(path: Path) -> tuple[dict, R.Signals]:
+    """The babbling's metadata and signals, checked."""
+    babble = R.babble_info(R.check(path)["metadata"])
     sig = R.read_signals(path)
-    if len(sig.time_ns) == 0:
-        raise DataError(path, "no sample holds every signal (joint states, commands, touch, keys, ground truth)")
-    if (sig.note >= 0).any() and babble["notes"] and not set(sig.note[sig.note >= 0]) <= set(babble["notes"]):
-        raise DataError(path, "a sounding note is not one of the keyboard's notes", column="/piano/keys")
-    tracked = track_eyes(path, cfg)
-    eyes = {e: _align(path, e, tracked[e], sig.time_ns) for e in R.EYES}
+    stereo.check_signals(path, sig, babble["notes"],
+                         "no sample holds every signal (joint states, commands, touch, keys, ground truth)")
+    return babble, sig
+
+
+def track(path: Path, sig: R.Signals, cfg: C.TrackConfig):
+    """Both eyes tracked, the hand-centre model fitted on the calibration part (and applied when
+    track.point is centre; else its estimate is kept to score beside), the noise added:
+    (eyes, the held-out mask, models or None, the model's report, the unapplied estimate or None)."""
+    eyes = stereo.tracked(path, sig.time_ns, cfg)
     holdout = held_out(len(sig.time_ns), cfg.centre_blocks, cfg.centre_holdout)
     models, centre_report = fit_centre(eyes, sig.truth, cfg, holdout)  # fitted and scored whatever the point
     estimate = None
     if models is not None and cfg.point != "centre":  # scored beside, not applied: v is track.point's
         estimate = {e: models[e].apply(eyes[e]["x"], eyes[e]["y"], eyes[e]["shape"]) for e in R.EYES}
         models = None
-    apply_centre(eyes, models)
-    noise.add_to_eyes(eyes, cfg.noise_px, cfg.noise_seed, "babbling")
-    seconds = time.perf_counter() - t0
-    df = build_frames(sig, eyes, cfg, fps)
+    stereo.finish(eyes, models, cfg, "babbling")
+    return eyes, holdout, models, centre_report, estimate
 
+
+def score(df, eyes: dict, sig: R.Signals, cfg: C.TrackConfig, holdout: np.ndarray, models, centre_report: dict,
+          estimate, seconds: float) -> dict:
+    """The tracking metrics: against the mesh centroid on the held-out part when the model is
+    applied (else on every frame), the model's report, counts and speed."""
     scored_on = ("the held-out part of the babbling (the last "
                  f"{cfg.centre_holdout:g} of each of {cfg.centre_blocks} blocks of time), not fitted"
                  if models is not None else "every frame")
@@ -228,8 +178,11 @@ def run(args) -> int:
     metrics["redetections"] = {e: int(eyes[e]["redetected"].sum()) for e in R.EYES}
     metrics["seconds"] = round(seconds, 2)
     metrics["frames_per_second"] = round(2 * len(df) / seconds, 1)
+    return metrics
 
-    meta = F.info(len(df), fps,
+
+def frames_meta(path: Path, babble: dict, sig: R.Signals, eyes: dict, cfg: C.TrackConfig, models, n: int) -> dict:
+    return F.info(n, float(babble["sample_rate"] or 4.0),
                   source={"path": str(path), "sha256": sha256(path), "seed": babble["seed"]},
                   keyboard_notes=babble["notes"],
                   highest_note=max(babble["notes"]) if babble["notes"] else None,
@@ -239,10 +192,12 @@ def run(args) -> int:
                   samples_dropped=sig.dropped,
                   missing_images={e: eyes[e]["missing_images"] for e in R.EYES},
                   several_notes_sounding=int((sig.notes_sounding > 1).sum()))
-    F.write(args.frames, args.meta_dir, df, meta)
-    write_json(args.metrics, metrics)
-    o = metrics["overall"]
-    log.info("tracked %d samples x 2 eyes in %.1f s (%.0f frames/s)", len(df), seconds, metrics["frames_per_second"])
+
+
+def log_scores(metrics: dict) -> None:
+    o, scored_on = metrics["overall"], metrics["headline"]["scored_on"]
+    log.info("tracked %d samples x 2 eyes in %.1f s (%.0f frames/s)", metrics["frames"], metrics["seconds"],
+             metrics["frames_per_second"])
     for e in (*R.EYES, "overall"):
         m = metrics[e]
         vis, mesh, blob = m["visible"], m["mesh_centroid"], m["blob_centroid"]
@@ -256,7 +211,6 @@ def run(args) -> int:
                     "< %.0f%% lost): median %s, p95 %s, lost %.2f%% (see docs/perception.md)",
                     scoring.TARGETS["median_px"], scoring.TARGETS["p95_px"], 100 * scoring.TARGETS["lost_in_view"],
                     _px(o["mesh_centroid"]["median_px"]), _px(o["mesh_centroid"]["p95_px"]), 100 * o["lost_in_view"])
-    return 0
 
 
 def _px(x) -> str:

@@ -141,6 +141,7 @@ stages:
         - ../../pipeline/perception/observed.py
         - ../../pipeline/perception/noise.py
         - ../../pipeline/perception/trackers.py
+        - ../../pipeline/perception/stereo.py
         - ../../pipeline/perception/recording.py
         - ../../pipeline/perception/scoring.py
         - runs/params/${key}.yaml
