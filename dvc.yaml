@@ -161,6 +161,8 @@ stages:
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
@@ -208,6 +210,8 @@ stages:
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - pipeline/capture/__init__.py
@@ -301,6 +305,8 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
@@ -339,6 +345,8 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - data/raw/babbling.mcap
       - data/processed/frames.parquet
@@ -376,6 +384,8 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - reports/predictions
       - pipeline/report/__init__.py
@@ -411,6 +421,8 @@ stages:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - reports/imitation
       - pipeline/report/__init__.py
@@ -563,6 +575,8 @@ stages:
         - pipeline/perception/__init__.py
         - pipeline/perception/observed.py
         - pipeline/perception/noise.py
+        - pipeline/perception/trackers.py
+        - pipeline/perception/stereo.py
         - pipeline/perception/recording.py
         - pipeline/perception/scoring.py
         - data/comparison/params/${item}.yaml
@@ -651,6 +665,8 @@ stages:
       - pipeline/evaluation/compare.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
+      - pipeline/perception/trackers.py
+      - pipeline/perception/stereo.py
       - pipeline/evaluation/reconstruct.py
       - pipeline/dataset/matfile.py
       - pipeline/dataset/normalisation.py
