@@ -11,15 +11,17 @@ from __future__ import annotations
 import logging
 import re
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from pipeline import params as P
 from pipeline.errors import DataError
 from pipeline.io import write_text
 from pipeline.report import figures as FIG, inputs as I, page as PG, sources as SRC
-from pipeline.report.config import from_params
+from pipeline.report.config import ReportConfig, from_params
 
 log = logging.getLogger(__name__)
 
@@ -174,239 +176,335 @@ def study_section(page, s, args) -> None:
         s.links.append(Path(args.study_comparison))
 
 
-def build(args, cfg) -> tuple[str, list[Path], dict]:
-    """(page text, files the page links, seconds per figure)."""
-    from pipeline.report import paper_tables as PT
+INTRO = ["# Results: Zambelli, Cully, Demiris 2019 reproduced", "",
+         "Written by `python -m pipeline report` (the `report` stage; `dvc repro` rebuilds it). Every number of ours "
+         "below is read from the metrics files named beside it; the paper's numbers sit beside ours. MSE% is the "
+         "paper's error unit: the mean squared error on the [-1, 1] scale divided by 4, times 100. A verdict "
+         "against the paper (at or below / above) names its reference and is given only like for like: on the "
+         "real-data study, or on a simulated statistic whose scale is checked against the robot's; elsewhere "
+         "ours and the paper's stand side by side (\"different scale\")."]
 
-    page = PG.Page(args.out)
-    figdir = Path(args.figures)
-    times: dict[str, float] = {}
+
+@dataclass
+class Build:
+    """What every section of the page reads: the page being built, the stage's arguments and
+    config, and the inputs more than one section uses (read once, by ``load``)."""
+
+    page: PG.Page
+    args: object
+    cfg: ReportConfig
+    prm_raw: dict  # params.yaml as read (the comparison's epochs)
+    babbling: dict | None  # babbling.json: the scale checks behind every verdict
+    norm: object | None  # normalisation.json (None: it does not exist)
+    frames: pd.DataFrame | None  # the babbling's frames (the self-exploration and multi-step figures)
+    why_frames: str | None
+    times: dict[str, float] = field(default_factory=dict)  # seconds per figure
+
+    def timed(self, name: str, fn, *args, **kw) -> Path:
+        return _timed(self.times, name, fn, *args, **kw)
+
+    def source(self, path) -> str:
+        return _from(self.page, path)
+
+    def figure_path(self, name: str) -> Path:
+        return Path(self.args.figures) / f"{name}.png"
+
+
+def load(args, cfg) -> Build:
+    """The inputs several sections share; each section reads its own metrics itself."""
     prm_raw = P.load_yaml(args.params)
-    babbling, why_b = I.optional(args.babbling, I.metrics, "the babbling's twin statistics")
-
-    # --- the real data first: the only like-for-like comparison with the paper
-    s = page.section("The real iCub data (the paper's Tables 2 and 4, like for like)")
-    study_section(page, s, args)
-
-    # --- scale
-    s = page.section("Simulated data: scale against the robot's")
+    babbling, _ = I.optional(args.babbling, I.metrics, "the babbling's twin statistics")
     norm = None
     if Path(args.normalisation).exists():
         from pipeline.dataset.normalisation import Normalisation
 
         norm = Normalisation.load(args.normalisation)
-        s.body += scale_lines(norm, babbling, args.babbling)
-        s.links.append(Path(args.normalisation))
-        if babbling is not None:
-            s.links.append(Path(args.babbling))
-    else:
-        page.missing(s, "Ranges", f"`{args.normalisation}` does not exist")
+    frames, why_frames = I.optional(args.frames, SRC.babbling_frames, "the `track` stage writes it")
+    return Build(PG.Page(args.out), args, cfg, prm_raw, babbling, norm, frames, why_frames)
 
-    # --- the babbling data (the paper's figure of the self-exploration data)
-    fr, why_f = I.optional(args.frames, SRC.babbling_frames, "the `track` stage writes it")
-    if fr is None:
-        page.missing(s, "Self-exploration figure", why_f)
-    else:
-        path = _timed(times, "babbling", FIG.babbling, figdir / "babbling.png", fr, cfg.figure_rows, cfg.dpi)
-        page.figure(s, path, "self-exploration data", "The paper's figure of the self-exploration data from our babbling: "
-                    f"joint positions q, the hand in the eyes v (tracked), the commands u, touch p (binary) and the "
-                    f"sounding note s (MIDI), over babbling samples {cfg.figure_rows[0]}-{cfg.figure_rows[1] - 1} of "
-                    f"{_from(page, args.frames)}; a gap where the hand is lost.")
 
-    # --- tracking
-    s = page.section("Hand tracking")
-    tr, why = I.optional(args.tracking, I.metrics, "the `track` stage writes it")
+def build(args, cfg) -> tuple[str, list[Path], dict]:
+    """(page text, files the page links, seconds per figure)."""
+    b = load(args, cfg)
+    for section in SECTIONS:
+        section(b)
+    return b.page.render(INTRO), b.page.links, b.times
+
+
+def real_data_section(b: Build) -> None:
+    """The real data first: the only like-for-like comparison with the paper."""
+    s = b.page.section("The real iCub data (the paper's Tables 2 and 4, like for like)")
+    study_section(b.page, s, b.args)
+
+
+def scale_section(b: Build) -> None:
+    s = b.page.section("Simulated data: scale against the robot's")
+    if b.norm is None:
+        b.page.missing(s, "Ranges", f"`{b.args.normalisation}` does not exist")
+    else:
+        s.body += scale_lines(b.norm, b.babbling, b.args.babbling)
+        s.links.append(Path(b.args.normalisation))
+        if b.babbling is not None:
+            s.links.append(Path(b.args.babbling))
+    babbling_figure(b, s)
+
+
+def babbling_figure(b: Build, s) -> None:
+    """The paper's figure of the self-exploration data, from our babbling."""
+    if b.frames is None:
+        b.page.missing(s, "Self-exploration figure", b.why_frames)
+        return
+    rows = b.cfg.figure_rows
+    path = b.timed("babbling", FIG.babbling, b.figure_path("babbling"), b.frames, rows, b.cfg.dpi)
+    b.page.figure(s, path, "self-exploration data", "The paper's figure of the self-exploration data from our babbling: "
+                  f"joint positions q, the hand in the eyes v (tracked), the commands u, touch p (binary) and the "
+                  f"sounding note s (MIDI), over babbling samples {rows[0]}-{rows[1] - 1} of "
+                  f"{b.source(b.args.frames)}; a gap where the hand is lost.")
+
+
+def tracking_section(b: Build) -> None:
+    s = b.page.section("Hand tracking")
+    tr, why = I.optional(b.args.tracking, I.metrics, "the `track` stage writes it")
     if tr is None:
-        page.missing(s, "Tracking scores", why)
+        b.page.missing(s, "Tracking scores", why)
     else:
-        ref = PG.headline_reference(tr, args.tracking)
-        ov = I.get(tr, args.tracking, "overall")
+        ref = PG.headline_reference(tr, b.args.tracking)
+        ov = I.get(tr, b.args.tracking, "overall")
         s.body += [f"The tracker finds the hand in each eye image (the paper's input v). Over {tr['frames']} "
                    f"stereo frames its median error is {PG.f2(ov[ref]['median_px'])} px (95th percentile "
                    f"{PG.f2(ov[ref]['p95_px'])} px) against the headline reference `{ref}`; the paper reports no "
-                   f"tracking error. From {_from(page, args.tracking)}:", "", *PG.tracking_table(tr, args.tracking), ""]
-        s.links.append(Path(args.tracking))
-    for path in args.tracking_others or []:
-        other, why = I.optional(path, I.metrics, "the `track` stage on an observed recording writes it")
-        name = Path(path).stem.removeprefix("tracking_")
-        if other is None:
-            page.missing(s, f"Tracking of {name}", why)
-            continue
-        s.body += [f"Tracking the other agent `{other.get('agent', name)}` (its hand seen through the robot's eyes), from "
-                   f"{_from(page, path)}:", "", *PG.tracking_table(other, path), ""]
-        s.links.append(Path(path))
+                   f"tracking error. From {b.source(b.args.tracking)}:", "",
+                   *PG.tracking_table(tr, b.args.tracking), ""]
+        s.links.append(Path(b.args.tracking))
+    for path in b.args.tracking_others or []:
+        tracking_other(b, s, path)
 
-    # --- reconstruction
-    s = page.section("Reconstruction (Table 2, simulated)")
-    rec, why = I.optional(args.reconstruction, I.metrics, "the `evaluate` stage writes it")
+
+def tracking_other(b: Build, s, path) -> None:
+    """The tracker's scores on another agent's recording (its hand seen through the robot's eyes)."""
+    other, why = I.optional(path, I.metrics, "the `track` stage on an observed recording writes it")
+    name = Path(path).stem.removeprefix("tracking_")
+    if other is None:
+        b.page.missing(s, f"Tracking of {name}", why)
+        return
+    s.body += [f"Tracking the other agent `{other.get('agent', name)}` (its hand seen through the robot's eyes), from "
+               f"{b.source(path)}:", "", *PG.tracking_table(other, path), ""]
+    s.links.append(Path(path))
+
+
+def reconstruction_section(b: Build) -> None:
+    from pipeline.report import paper_tables as PT
+
+    s = b.page.section("Reconstruction (Table 2, simulated)")
+    rec, why = I.optional(b.args.reconstruction, I.metrics, "the `evaluate` stage writes it")
     if rec is None:
-        page.missing(s, "Reconstruction scores", why)
+        b.page.missing(s, "Reconstruction scores", why)
     else:
-        block = I.get(rec, args.reconstruction, "scores/all")
+        block = I.get(rec, b.args.reconstruction, "scores/all")
         s.body += [f"The pipeline's model on the simulated test split ({block['rows']} rows), from "
-                   f"{_from(page, args.reconstruction)}; Table 4's three cases below Table 2's ten:", "",
-                   *PT.simulated_scores(rec, args.reconstruction, babbling), ""]
-        s.links.append(Path(args.reconstruction))
-    missing = [p for p in (args.test, args.model, args.normalisation) if not Path(p).exists()]
+                   f"{b.source(b.args.reconstruction)}; Table 4's three cases below Table 2's ten:", "",
+                   *PT.simulated_scores(rec, b.args.reconstruction, b.babbling), ""]
+        s.links.append(Path(b.args.reconstruction))
+    missing = [p for p in (b.args.test, b.args.model, b.args.normalisation) if not Path(p).exists()]
     if missing:
-        page.missing(s, "Reconstruction figure", f"`{missing[0]}` does not exist")
+        b.page.missing(s, "Reconstruction figure", f"`{missing[0]}` does not exist")
     else:
-        from pipeline.dataset import tables
-        from pipeline.models import load_checkpoint
-        from pipeline.report.series import reconstruct_cases
-        from pipeline.report.sources import sound_scale
+        reconstruction_figure(b, s)
 
-        prm = P.load(args.params)
-        rows, samples, _ = tables.read_complete(args.test)
-        model, _ = load_checkpoint(args.model)
-        preds = reconstruct_cases(model, rows, {c: prm.case_masks[c] for c in cfg.reconstruction_cases}, norm)
-        path = _timed(times, "reconstruction", FIG.reconstruction, figdir / "reconstruction.png", norm.denormalise(rows),
-                      preds, samples, cfg.figure_rows, norm.units, cfg.dpi, sound_scale(args.normalisation))
-        stop = min(cfg.figure_rows[1], len(rows))
-        page.figure(s, path, "reconstruction", (
-            f"Each panel is one channel at time t: the true signal (black) and the reconstruction "
-            f"from {' and from '.join(f'`{c}`' for c in cfg.reconstruction_cases)} input (colours), the shaded band "
-            f"+/- one predicted standard deviation; test rows {cfg.figure_rows[0]}-{stop - 1} (babbling samples "
-            f"{int(samples[cfg.figure_rows[0]])}-{int(samples[stop - 1])}; a line breaks where the test split skips "
-            "samples). Touch as 0 / 1, sound as the MIDI note (blank: silent)."))
 
-    # --- prediction
-    s = page.section("Prediction of own and others' motion")
-    pm, why = I.optional(args.prediction, I.metrics, "the `predict` stage writes it")
-    one, why_one = I.optional(args.one_step, I.prediction_one_step, "the `predict` stage writes it")
-    multi, why_multi = I.optional(args.multi_step, I.prediction_multi_step, "the `predict` stage writes it")
+def reconstructed(b: Build):
+    """(test rows, their samples, case -> (mean, std) in physical units) for the figure."""
+    from pipeline.dataset import tables
+    from pipeline.models import load_checkpoint
+    from pipeline.report.series import reconstruct_cases
+
+    prm = P.load(b.args.params)
+    rows, samples, _ = tables.read_complete(b.args.test)
+    model, _ = load_checkpoint(b.args.model)
+    masks = {c: prm.case_masks[c] for c in b.cfg.reconstruction_cases}
+    return rows, samples, reconstruct_cases(model, rows, masks, b.norm)
+
+
+def reconstruction_figure(b: Build, s) -> None:
+    from pipeline.report.sources import sound_scale
+
+    cfg = b.cfg
+    rows, samples, preds = reconstructed(b)
+    path = b.timed("reconstruction", FIG.reconstruction, b.figure_path("reconstruction"), b.norm.denormalise(rows),
+                   preds, samples, cfg.figure_rows, b.norm.units, cfg.dpi, sound_scale(b.args.normalisation))
+    start, stop = cfg.figure_rows[0], min(cfg.figure_rows[1], len(rows))
+    b.page.figure(s, path, "reconstruction", (
+        f"Each panel is one channel at time t: the true signal (black) and the reconstruction "
+        f"from {' and from '.join(f'`{c}`' for c in cfg.reconstruction_cases)} input (colours), the shaded band "
+        f"+/- one predicted standard deviation; test rows {start}-{stop - 1} (babbling samples "
+        f"{int(samples[start])}-{int(samples[stop - 1])}; a line breaks where the test split skips "
+        "samples). Touch as 0 / 1, sound as the MIDI note (blank: silent)."))
+
+
+def prediction_section(b: Build) -> None:
+    s = b.page.section("Prediction of own and others' motion")
+    a = b.args
+    pm, why = I.optional(a.prediction, I.metrics, "the `predict` stage writes it")
+    one, why_one = I.optional(a.one_step, I.prediction_one_step, "the `predict` stage writes it")
+    multi, why_multi = I.optional(a.multi_step, I.prediction_multi_step, "the `predict` stage writes it")
     if pm is None:
-        page.missing(s, "Prediction scores", why)
+        b.page.missing(s, "Prediction scores", why)
     else:
         s.body += ["Seeing only a hand's position in the eyes now and one step before, the model predicts the next "
                    "positions; fed its own prediction back, further steps (open loop). Every row beside the two "
-                   f"predictions that use no model. From {_from(page, args.prediction)}:", "",
-                   *PG.prediction_table(pm, args.prediction, babbling), ""]
-        s.links.append(Path(args.prediction))
+                   f"predictions that use no model. From {b.source(a.prediction)}:", "",
+                   *PG.prediction_table(pm, a.prediction, b.babbling), ""]
+        s.links.append(Path(a.prediction))
     if one is None:
-        page.missing(s, "One-step figures", why_one)
+        b.page.missing(s, "One-step figures", why_one)
     else:
-        sources = list(dict.fromkeys(one["source"].astype(str)))
-        if "self" in sources:
-            path = _timed(times, "one_step", FIG.one_step, figdir / "prediction_one_step.png", one, "self", dpi=cfg.dpi)
-            page.figure(s, path, "one-step prediction", "One step ahead, the robot's own hand (test split; the title "
-                        "names the samples drawn, one contiguous run): the true position (black) and the predicted "
-                        "mean with +/- one std (blue), per image coordinate.")
-        others = [x for x in sources if x != "self"]
-        if others:
-            path = _timed(times, "others", FIG.others, figdir / "prediction_others.png", one, others, dpi=cfg.dpi)
-            page.figure(s, path, "others' prediction", f"The same one-step prediction for the other agents "
-                        f"({', '.join(others)}), seen only through the robot's eyes; a line breaks where the hand was "
-                        "not tracked.")
-        else:
-            page.missing(s, "Others' prediction figure", f"`{args.one_step}` holds no source but self")
+        one_step_figures(b, s, one)
     if multi is None:
-        page.missing(s, "Multi-step figure", why_multi)
+        b.page.missing(s, "Multi-step figure", why_multi)
     elif (multi["source"].astype(str) == "self").any():
-        ms = pm.get("self", {}).get("multi_step") if pm else None
-        frames_cycle = fr[["sample", "cycle"]] if fr is not None else None
-        if frames_cycle is not None:
-            swing = PG.swing_table(multi, frames_cycle)
-            if swing:
-                s.body += ["Within the swing in progress (rollouts whose predicted sample is still in the start's "
-                           "babbling cycle, as the paper's Fig. 8 follows one swing), px per eye, from "
-                           f"{_from(page, args.multi_step)} and the frames' cycles:", "", *swing, ""]
-        path = _timed(times, "multi_step", FIG.multi_step, figdir / "prediction_multi_step.png", multi, ms, "self",
-                      cfg.multi_step_start, cfg.dpi, frames_cycle)
-        page.figure(s, path, "multi-step prediction", "One open-loop rollout (the prediction fed back as the next "
-                    "input) against the truth, per coordinate, started two samples into a babbling swing as the "
-                    "paper's figure (the dotted lines: the next swings' starts); the last panel: the error per eye "
-                    "against the steps ahead over all rollouts, the model beside holding still and constant "
-                    "velocity (dots: the horizons of prediction.json).")
+        multi_step_figure(b, s, multi, pm)
 
-    # --- imitation
-    s = page.section("Imitation")
-    im, why = I.optional(args.imitation, I.metrics, "the `imitate` stage writes it")
-    traj, why_t = I.optional(args.trajectories, I.imitation, "the `imitate` stage writes it")
+
+def one_step_figures(b: Build, s, one: pd.DataFrame) -> None:
+    """The robot's own hand one step ahead, and the other agents' beside."""
+    dpi = b.cfg.dpi
+    sources = list(dict.fromkeys(one["source"].astype(str)))
+    if "self" in sources:
+        path = b.timed("one_step", FIG.one_step, b.figure_path("prediction_one_step"), one, "self", dpi=dpi)
+        b.page.figure(s, path, "one-step prediction", "One step ahead, the robot's own hand (test split; the title "
+                      "names the samples drawn, one contiguous run): the true position (black) and the predicted "
+                      "mean with +/- one std (blue), per image coordinate.")
+    others = [x for x in sources if x != "self"]
+    if not others:
+        b.page.missing(s, "Others' prediction figure", f"`{b.args.one_step}` holds no source but self")
+        return
+    path = b.timed("others", FIG.others, b.figure_path("prediction_others"), one, others, dpi=dpi)
+    b.page.figure(s, path, "others' prediction", f"The same one-step prediction for the other agents "
+                  f"({', '.join(others)}), seen only through the robot's eyes; a line breaks where the hand was "
+                  "not tracked.")
+
+
+def multi_step_figure(b: Build, s, multi: pd.DataFrame, pm: dict | None) -> None:
+    """One open-loop rollout against the truth, and the error within the swing in progress."""
+    ms = pm.get("self", {}).get("multi_step") if pm else None
+    frames_cycle = b.frames[["sample", "cycle"]] if b.frames is not None else None
+    if frames_cycle is not None:
+        swing = PG.swing_table(multi, frames_cycle)
+        if swing:
+            s.body += ["Within the swing in progress (rollouts whose predicted sample is still in the start's "
+                       "babbling cycle, as the paper's Fig. 8 follows one swing), px per eye, from "
+                       f"{b.source(b.args.multi_step)} and the frames' cycles:", "", *swing, ""]
+    path = b.timed("multi_step", FIG.multi_step, b.figure_path("prediction_multi_step"), multi, ms, "self",
+                   b.cfg.multi_step_start, b.cfg.dpi, frames_cycle)
+    b.page.figure(s, path, "multi-step prediction", "One open-loop rollout (the prediction fed back as the next "
+                  "input) against the truth, per coordinate, started two samples into a babbling swing as the "
+                  "paper's figure (the dotted lines: the next swings' starts); the last panel: the error per eye "
+                  "against the steps ahead over all rollouts, the model beside holding still and constant "
+                  "velocity (dots: the horizons of prediction.json).")
+
+
+def imitation_section(b: Build) -> None:
+    s = b.page.section("Imitation")
+    im, why = I.optional(b.args.imitation, I.metrics, "the `imitate` stage writes it")
+    traj, why_t = I.optional(b.args.trajectories, I.imitation, "the `imitate` stage writes it")
     if im is None:
-        page.missing(s, "Imitation scores", why)
+        b.page.missing(s, "Imitation scores", why)
     else:
-        s.body += ["The robot follows a target trajectory in its eyes, in closed loop with the tracker. Every "
-                   "controller of the run, each scored against the tracked hand (what the robot sees) and against "
-                   "ground truth (the hand mesh centre projected). `model (MVAE loop)` is the paper's method; the "
-                   "Cartesian controllers are ours (the paper's baseline was the iCub's own Cartesian controller, "
-                   "whose numbers sit in the paper column); the oracle places the tracked point itself, which the "
-                   "robot cannot know: a reference, not a contender."
-                   + (f" This run's `imitate` stage took {PG.f2(im.get('runtime_s'), 1)} s (`runtime_s`)."
-                      if im.get("runtime_s") is not None else "")
-                   + f" From {_from(page, args.imitation)}:", "", *PG.imitation_table(im, args.imitation, babbling), ""]
-        s.links.append(Path(args.imitation))
+        imitation_scores(b, s, im)
     if traj is None:
-        page.missing(s, "Imitation figures", why_t)
+        b.page.missing(s, "Imitation figures", why_t)
     else:
-        keys = FIG_keys(args, traj)
-        path = _timed(times, "imitation_image", FIG.imitation_image, figdir / "imitation_image.png", traj, cfg.dpi, keys)
-        page.figure(s, path, "imitation, image plane", "The target (grey) and each controller (legend), in the left "
-                    "and the right eye's image, a row per target; the oracle reference dashed. Key presses: where the "
-                    "demonstration struck a key (grey stars, on the target) and where each controller did (its colour, "
-                    "triangles).")
-        path = _timed(times, "imitation_profiles", FIG.imitation_profiles, figdir / "imitation_profiles.png", traj,
-                      cfg.dpi, keys)
-        page.figure(s, path, "imitation, x / y profiles", "The same runs as x and y against time (the left eye as in "
-                    "the paper's figure, the right eye beside it) and, for a target with notes, the keys: the notes "
-                    "demonstrated (grey) and those each controller played (its colour), as MIDI notes against time.")
+        imitation_figures(b, s, traj)
 
-    # --- comparison
-    s = page.section("Comparison with other models (Table 4, simulated)")
-    cmp_, why = I.optional(args.comparison, I.metrics, "the `compare` stage writes it")
+
+def imitation_scores(b: Build, s, im: dict) -> None:
+    runtime = (f" This run's `imitate` stage took {PG.f2(im.get('runtime_s'), 1)} s (`runtime_s`)."
+               if im.get("runtime_s") is not None else "")
+    s.body += ["The robot follows a target trajectory in its eyes, in closed loop with the tracker. Every "
+               "controller of the run, each scored against the tracked hand (what the robot sees) and against "
+               "ground truth (the hand mesh centre projected). `model (MVAE loop)` is the paper's method; the "
+               "Cartesian controllers are ours (the paper's baseline was the iCub's own Cartesian controller, "
+               "whose numbers sit in the paper column); the oracle places the tracked point itself, which the "
+               "robot cannot know: a reference, not a contender."
+               + runtime + f" From {b.source(b.args.imitation)}:", "",
+               *PG.imitation_table(im, b.args.imitation, b.babbling), ""]
+    s.links.append(Path(b.args.imitation))
+
+
+def imitation_figures(b: Build, s, traj: pd.DataFrame) -> None:
+    keys = FIG_keys(b.args, traj)
+    path = b.timed("imitation_image", FIG.imitation_image, b.figure_path("imitation_image"), traj, b.cfg.dpi, keys)
+    b.page.figure(s, path, "imitation, image plane", "The target (grey) and each controller (legend), in the left "
+                  "and the right eye's image, a row per target; the oracle reference dashed. Key presses: where the "
+                  "demonstration struck a key (grey stars, on the target) and where each controller did (its colour, "
+                  "triangles).")
+    path = b.timed("imitation_profiles", FIG.imitation_profiles, b.figure_path("imitation_profiles"), traj,
+                   b.cfg.dpi, keys)
+    b.page.figure(s, path, "imitation, x / y profiles", "The same runs as x and y against time (the left eye as in "
+                  "the paper's figure, the right eye beside it) and, for a target with notes, the keys: the notes "
+                  "demonstrated (grey) and those each controller played (its colour), as MIDI notes against time.")
+
+
+def comparison_section(b: Build) -> None:
+    from pipeline.report import paper_tables as PT
+
+    s = b.page.section("Comparison with other models (Table 4, simulated)")
+    a = b.args
+    cmp_, why = I.optional(a.comparison, I.metrics, "the `compare` stage writes it")
     if cmp_ is None:
-        page.missing(s, "Comparison", why)
-    else:
-        n = sorted({len(m.get("seeds", [])) for m in cmp_.get("models", [])})
-        cp = prm_raw.get("comparison", {})
-        s.body += [f"**The main pipeline's quick comparison, not the paper's protocol**: {'/'.join(map(str, n))} "
-                   f"seed(s) per model, the baselines at {cp.get('epochs_scale', '?')} x their recipes' epochs "
-                   f"(`params.yaml: comparison`), on the simulated data; the paper's numbers are the real iCub's. "
-                   f"The ten-seed comparison at full budget is the real-data one above. From "
-                   f"{_from(page, args.comparison)}:", "",
-                   *PT.comparison_table(cmp_, args.comparison, args.comparison_params, prm_raw), ""]
-        s.links.append(Path(args.comparison))
-        path = _timed(times, "comparison", FIG.comparison, figdir / "comparison.png", cmp_, cfg.dpi)
-        page.figure(s, path, "comparison chart", "Per case, each model's median MSE% (point) with whiskers Q1-Q3 "
-                    "where it has five seeds or more, the paper's median (red diamond) with its Q1-Q3; log axis, no bars: "
-                    "the paper's Fig. 12.")
+        b.page.missing(s, "Comparison", why)
+        return
+    n = sorted({len(m.get("seeds", [])) for m in cmp_.get("models", [])})
+    cp = b.prm_raw.get("comparison", {})
+    s.body += [f"**The main pipeline's quick comparison, not the paper's protocol**: {'/'.join(map(str, n))} "
+               f"seed(s) per model, the baselines at {cp.get('epochs_scale', '?')} x their recipes' epochs "
+               f"(`params.yaml: comparison`), on the simulated data; the paper's numbers are the real iCub's. "
+               f"The ten-seed comparison at full budget is the real-data one above. From "
+               f"{b.source(a.comparison)}:", "",
+               *PT.comparison_table(cmp_, a.comparison, a.comparison_params, b.prm_raw), ""]
+    s.links.append(Path(a.comparison))
+    path = b.timed("comparison", FIG.comparison, b.figure_path("comparison"), cmp_, b.cfg.dpi)
+    b.page.figure(s, path, "comparison chart", "Per case, each model's median MSE% (point) with whiskers Q1-Q3 "
+                  "where it has five seeds or more, the paper's median (red diamond) with its Q1-Q3; log axis, no bars: "
+                  "the paper's Fig. 12.")
 
-    # --- summary
-    s = page.section("Summary (the paper's Table 3, simulated)")
-    summ, why = I.optional(args.summary, I.metrics, "the `summarise` stage writes it")
+
+def summary_section(b: Build) -> None:
+    from pipeline.report import paper_tables as PT
+
+    s = b.page.section("Summary (the paper's Table 3, simulated)")
+    summ, why = I.optional(b.args.summary, I.metrics, "the `summarise` stage writes it")
     if summ is None:
-        page.missing(s, "Summary table", why)
-    else:
-        s.body += [f"From {_from(page, args.summary)}:", "", *PT.summary_table(summ, args.summary, babbling), ""]
-        s.links.append(Path(args.summary))
+        b.page.missing(s, "Summary table", why)
+        return
+    s.body += [f"From {b.source(b.args.summary)}:", "", *PT.summary_table(summ, b.args.summary, b.babbling), ""]
+    s.links.append(Path(b.args.summary))
 
-    # --- training
-    s = page.section("Training curves")
-    curves, why = I.optional(args.dvclive, I.dvclive_curves, "the `train` stage's dvclive folder")
+
+def training_section(b: Build) -> None:
+    s = b.page.section("Training curves")
+    curves, why = I.optional(b.args.dvclive, I.dvclive_curves, "the `train` stage's dvclive folder")
     if curves is None:
-        page.missing(s, "Training curves", why)
-    else:
-        path = _timed(times, "training", FIG.training, figdir / "training.png", curves, cfg.dpi)
-        last = {k: float(v[k].iloc[-1]) for k, v in curves.items() if k in ("forward_model", "inverse_model", "imitation")}
-        page.figure(s, path, "training curves", "Each training curve in its own panel (log scale) and the held-out "
-                    "scores every few epochs" + (": at the last evaluation " + ", ".join(f"{k} {PG.f2(v)}" for k, v in
-                                                                                          last.items()) if last else "")
-                    + f" (MSE%). From `{args.dvclive}`; `dvc plots show` draws the same curves.")
+        b.page.missing(s, "Training curves", why)
+        return
+    path = b.timed("training", FIG.training, b.figure_path("training"), curves, b.cfg.dpi)
+    last = {k: float(v[k].iloc[-1]) for k, v in curves.items() if k in ("forward_model", "inverse_model", "imitation")}
+    at_last = (": at the last evaluation " + ", ".join(f"{k} {PG.f2(v)}" for k, v in last.items())) if last else ""
+    b.page.figure(s, path, "training curves", "Each training curve in its own panel (log scale) and the held-out "
+                  "scores every few epochs" + at_last + f" (MSE%). From `{b.args.dvclive}`; `dvc plots show` draws "
+                  "the same curves.")
 
-    # --- recordings
-    s = page.section("Recordings (rerun)")
+
+def recordings_section(b: Build) -> None:
+    s = b.page.section("Recordings (rerun)")
+    files = {k: (Path(b.args.recordings) / f"{k}.rrd", v) for k, v in RECORDINGS.items()}
     s.body += ["Open one with `rerun reports/recordings/<name>.rrd` (rerun-sdk 0.41.0): each opens on a default layout. "
-               "Entity paths and timelines: `docs/inspection.md`.", "",
-               *PG.recordings_table(page, {k: (Path(args.recordings) / f"{k}.rrd", v) for k, v in RECORDINGS.items()}), ""]
+               "Entity paths and timelines: `docs/inspection.md`.", "", *PG.recordings_table(b.page, files), ""]
 
-    intro = ["# Results: Zambelli, Cully, Demiris 2019 reproduced", "",
-             "Written by `python -m pipeline report` (the `report` stage; `dvc repro` rebuilds it). Every number of ours "
-             "below is read from the metrics files named beside it; the paper's numbers sit beside ours. MSE% is the "
-             "paper's error unit: the mean squared error on the [-1, 1] scale divided by 4, times 100. A verdict "
-             "against the paper (at or below / above) names its reference and is given only like for like: on the "
-             "real-data study, or on a simulated statistic whose scale is checked against the robot's; elsewhere "
-             "ours and the paper's stand side by side (\"different scale\")."]
-    return page.render(intro), page.links, times
+
+# the page's sections, top to bottom
+SECTIONS = (real_data_section, scale_section, tracking_section, reconstruction_section, prediction_section,
+            imitation_section, comparison_section, summary_section, training_section, recordings_section)
 
 
 def FIG_keys(args, traj):
