@@ -239,83 +239,123 @@ def _step_of(times: np.ndarray, steps: np.ndarray, t: float) -> int:
 def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links, recording_id: str,
                     meshes: bool = True) -> dict:
     geometry = _link_geometry(links, meshes)
-    runs = list(traj.groupby(["target", "controller"], sort=False))
+    runs = [(key, g.sort_values("step")) for key, g in traj.groupby(["target", "controller"], sort=False)]
     targets = list(dict.fromkeys(traj["target"].astype(str)))
-    # the target is drawn once, from its longest run (a run may stop early)
-    target_run = {}
-    for (target, ctrl), g in runs:
-        if len(g) > len(target_run.get(target, ((), ()))[1]):
-            target_run[target] = (ctrl, g)
-
-    # every run's q replayed in one PyBullet client (loading the iCub costs more than the replay)
-    runs = [(key, g.sort_values("step")) for key, g in runs]
-    q_all = np.concatenate([g[[f"q.{j}" for j in layout.JOINTS]].to_numpy(float) for _, g in runs])
-    poses_all = replay_links(q_all, links)
-    bounds = np.cumsum([0] + [len(g) for _, g in runs])
+    drawn = _target_runs(runs)
+    poses = _replay_runs(runs, links)
 
     def fill(rec):
         for target in targets:  # the simulation's world frame: z up (pipeline/simulation)
             rec.log(f"imitation/{target}", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for r, ((target, ctrl), g) in enumerate(tqdm(runs, desc="imitation.rrd", unit="run")):
-            steps = g["step"].to_numpy(np.int64)
-            idx = {"step": steps, "time": g["time"].to_numpy(float)}
-            colour = list(I.controller_colour(ctrl))
-            label = I.controller_label(ctrl)
-            base = f"imitation/{target}/{ctrl}"
-            for v in I.V:
-                _style(rec, f"{base}/v/{v}/target", "target", f"target ({label} run)")
-                _scalars(rec, f"{base}/v/{v}/target", idx, g[f"target.v.{v}"].to_numpy(float))
-                rec.log(f"{base}/v/{v}/executed", rr.SeriesLines(colors=[colour], names=[f"{label} executed"]), static=True)
-                _scalars(rec, f"{base}/v/{v}/executed", idx, g[f"v.{v}"].to_numpy(float))
-                rec.log(f"{base}/v/{v}/true", rr.SeriesLines(colors=[colour], widths=[0.7], names=[f"{label} true"]), static=True)
-                _scalars(rec, f"{base}/v/{v}/true", idx, g[f"v_true.{v}"].to_numpy(float))
-            for eye, (x, y) in I.EYES.items():
-                img = f"imitation/{target}/{eye}"
-                _image_border(rec, f"{img}/image")
-                tgt = g[[f"target.v.{x}", f"target.v.{y}"]].to_numpy(float)
-                exe = g[[f"v.{x}", f"v.{y}"]].to_numpy(float)
-                draw_target = target_run[target][0] == ctrl
-                if draw_target:
-                    rec.log(f"{img}/target/path", rr.LineStrips2D([tgt[np.isfinite(tgt).all(1)]], colors=[TARGET_COLOUR]), static=True)
-                rec.log(f"{img}/{ctrl}/path", rr.LineStrips2D([exe[np.isfinite(exe).all(1)]], colors=[colour]), static=True)
-                for k, s in enumerate(steps):
-                    rec.set_time("step", sequence=int(s))
-                    rec.set_time("time", duration=float(idx["time"][k]))
-                    if draw_target:
-                        rec.log(f"{img}/target/now", rr.Points2D(tgt[k:k + 1] if np.isfinite(tgt[k]).all() else np.empty((0, 2)),
-                                                                 colors=[TARGET_COLOUR], radii=[3.0]))
-                    rec.log(f"{img}/{ctrl}/now", rr.Points2D(exe[k:k + 1] if np.isfinite(exe[k]).all() else np.empty((0, 2)),
-                                                             colors=[colour], radii=[3.0]))
-            poses = {l: (pos[bounds[r]:bounds[r + 1]], rot[bounds[r]:bounds[r + 1]]) for l, (pos, rot) in poses_all.items()}
-            from pipeline.simulation.robot import HAND_LINK
+            _log_run(rec, target, ctrl, g, drawn[target] == ctrl, poses[r], links, geometry, notes)
 
-            hand = poses[HAND_LINK if HAND_LINK in poses else links[-1]][0]
-            rec.log(f"{base}/arm/path", rr.LineStrips3D([hand], colors=[colour], radii=[0.002]), static=True)
-            for l in links:
-                ent = f"{base}/arm/{l}"
-                if l in geometry:
-                    verts, tris = geometry[l]
-                    rec.log(f"{ent}/mesh", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
-                                                      albedo_factor=[*colour, 255]), static=True)
-                rec.log(ent, rr.TransformAxes3D(0.03), static=True)
-                pos, rot = poses[l]
-                rec.send_columns(ent, indexes=[rr.TimeColumn("step", sequence=steps),
-                                               rr.TimeColumn("time", duration=idx["time"])],
-                                 columns=rr.Transform3D.columns(translation=pos, mat3x3=rot))
-            if notes is not None:
-                n = notes[(notes["target"].astype(str) == str(target)) & (notes["controller"].astype(str) == str(ctrl))]
-                times = idx["time"]
-                for _, row in n.sort_values("time").iterrows():
-                    rec.set_time("step", sequence=_step_of(times, steps, float(row["time"])))
-                    rec.set_time("time", duration=float(row["time"]))
-                    rec.log(f"{base}/keys", rr.TextLog(f"{label}: note {int(row['note'])} (velocity {float(row['velocity']):g})"))
+    return save(path, imitation_blueprint(runs, targets, notes), fill, "imitation", recording_id)
 
+
+def _target_runs(runs) -> dict:
+    """target -> the controller whose run draws the target: its longest (a run may stop early)."""
+    longest: dict = {}
+    for (target, ctrl), g in runs:
+        if len(g) > longest.get(target, (None, 0))[1]:
+            longest[target] = (ctrl, len(g))
+    return {target: ctrl for target, (ctrl, _) in longest.items()}
+
+
+def _replay_runs(runs, links) -> list[dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """Per run, link -> (positions, rotations) per step: every run's q replayed in one PyBullet
+    client (loading the iCub costs more than the replay)."""
+    q_all = np.concatenate([g[[f"q.{j}" for j in layout.JOINTS]].to_numpy(float) for _, g in runs])
+    poses_all = replay_links(q_all, links)
+    bounds = np.cumsum([0] + [len(g) for _, g in runs])
+    return [{l: (pos[bounds[r]:bounds[r + 1]], rot[bounds[r]:bounds[r + 1]]) for l, (pos, rot) in poses_all.items()}
+            for r in range(len(runs))]
+
+
+def _log_run(rec, target, ctrl, g: pd.DataFrame, draw_target: bool, poses, links, geometry, notes) -> None:
+    """One controller's run on one target: its v series, its path in both eyes, the arm, the keys."""
+    steps = g["step"].to_numpy(np.int64)
+    idx = {"step": steps, "time": g["time"].to_numpy(float)}
+    colour = list(I.controller_colour(ctrl))
+    label = I.controller_label(ctrl)
+    base = f"imitation/{target}/{ctrl}"
+    _run_series(rec, base, g, idx, colour, label)
+    for eye, xy in I.EYES.items():
+        _run_eye(rec, f"imitation/{target}/{eye}", ctrl, g, xy, idx, colour, draw_target)
+    _run_arm(rec, base, idx, poses, links, geometry, colour)
+    if notes is not None:
+        _run_keys(rec, base, notes, target, ctrl, idx, label)
+
+
+def _run_series(rec, base: str, g: pd.DataFrame, idx: dict, colour, label: str) -> None:
+    for v in I.V:
+        _style(rec, f"{base}/v/{v}/target", "target", f"target ({label} run)")
+        _scalars(rec, f"{base}/v/{v}/target", idx, g[f"target.v.{v}"].to_numpy(float))
+        rec.log(f"{base}/v/{v}/executed", rr.SeriesLines(colors=[colour], names=[f"{label} executed"]), static=True)
+        _scalars(rec, f"{base}/v/{v}/executed", idx, g[f"v.{v}"].to_numpy(float))
+        rec.log(f"{base}/v/{v}/true", rr.SeriesLines(colors=[colour], widths=[0.7], names=[f"{label} true"]), static=True)
+        _scalars(rec, f"{base}/v/{v}/true", idx, g[f"v_true.{v}"].to_numpy(float))
+
+
+def _now(points: np.ndarray, k: int) -> np.ndarray:
+    """Row k as one point, or no point where it is not finite."""
+    return points[k:k + 1] if np.isfinite(points[k]).all() else np.empty((0, 2))
+
+
+def _run_eye(rec, img: str, ctrl, g: pd.DataFrame, xy, idx: dict, colour, draw_target: bool) -> None:
+    """The run's path in one eye's image and a point per step (the target's too, if this run draws it)."""
+    x, y = xy
+    _image_border(rec, f"{img}/image")
+    tgt = g[[f"target.v.{x}", f"target.v.{y}"]].to_numpy(float)
+    exe = g[[f"v.{x}", f"v.{y}"]].to_numpy(float)
+    if draw_target:
+        rec.log(f"{img}/target/path", rr.LineStrips2D([tgt[np.isfinite(tgt).all(1)]], colors=[TARGET_COLOUR]), static=True)
+    rec.log(f"{img}/{ctrl}/path", rr.LineStrips2D([exe[np.isfinite(exe).all(1)]], colors=[colour]), static=True)
+    for k, s in enumerate(idx["step"]):
+        rec.set_time("step", sequence=int(s))
+        rec.set_time("time", duration=float(idx["time"][k]))
+        if draw_target:
+            rec.log(f"{img}/target/now", rr.Points2D(_now(tgt, k), colors=[TARGET_COLOUR], radii=[3.0]))
+        rec.log(f"{img}/{ctrl}/now", rr.Points2D(_now(exe, k), colors=[colour], radii=[3.0]))
+
+
+def _run_arm(rec, base: str, idx: dict, poses, links, geometry: dict, colour) -> None:
+    """The hand's 3D path and a transform per link and step (its mesh below it)."""
+    from pipeline.simulation.robot import HAND_LINK
+
+    hand = poses[HAND_LINK if HAND_LINK in poses else links[-1]][0]
+    rec.log(f"{base}/arm/path", rr.LineStrips3D([hand], colors=[colour], radii=[0.002]), static=True)
+    for l in links:
+        ent = f"{base}/arm/{l}"
+        if l in geometry:
+            verts, tris = geometry[l]
+            rec.log(f"{ent}/mesh", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
+                                              albedo_factor=[*colour, 255]), static=True)
+        rec.log(ent, rr.TransformAxes3D(0.03), static=True)
+        pos, rot = poses[l]
+        rec.send_columns(ent, indexes=[rr.TimeColumn("step", sequence=idx["step"]),
+                                       rr.TimeColumn("time", duration=idx["time"])],
+                         columns=rr.Transform3D.columns(translation=pos, mat3x3=rot))
+
+
+def _run_keys(rec, base: str, notes: pd.DataFrame, target, ctrl, idx: dict, label: str) -> None:
+    """The notes the run played, as text at the step of each note-on."""
+    n = notes[(notes["target"].astype(str) == str(target)) & (notes["controller"].astype(str) == str(ctrl))]
+    for _, row in n.sort_values("time").iterrows():
+        rec.set_time("step", sequence=_step_of(idx["time"], idx["step"], float(row["time"])))
+        rec.set_time("time", duration=float(row["time"]))
+        rec.log(f"{base}/keys", rr.TextLog(f"{label}: note {int(row['note'])} (velocity {float(row['velocity']):g})"))
+
+
+def imitation_blueprint(runs, targets, notes: pd.DataFrame | None) -> rrb.Blueprint:
+    """A tab per target: both eyes' images and the arm in 3D above, the v series (and the keys
+    played, where a run played a note) below."""
     controllers = {t: list(dict.fromkeys(str(c) for (tt, c), _ in runs if tt == t)) for t in targets}
     played = set() if notes is None else set(notes["target"].astype(str))
     tabs = []
     for target in targets:
         # rerun's queries have no '*' inside a path: one rule per controller
-        each = lambda tail: [f"+ $origin/{ctrl}/{tail}" for ctrl in controllers[target]]
+        each = lambda tail: [f"+ $origin/{ctrl}/{tail}" for ctrl in controllers[target]]  # noqa: E731
         series = rrb.Grid(*[rrb.TimeSeriesView(origin=f"imitation/{target}", name=f"{target}: {v} (px)",
                                                contents=each(f"v/{v}/**")) for v in I.V], grid_columns=2)
         below = (rrb.Horizontal(series, rrb.TextLogView(origin=f"imitation/{target}", name=f"{target}: keys played",
@@ -329,7 +369,7 @@ def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links,
                                   contents=each("arm/**"))),
             below,
             name=target))
-    return save(path, rrb.Blueprint(rrb.Tabs(*tabs)), fill, "imitation", recording_id)
+    return rrb.Blueprint(rrb.Tabs(*tabs))
 
 
 # --- tracking ---------------------------------------------------------------------------
