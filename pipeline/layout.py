@@ -18,7 +18,12 @@ MISSING = -2.0  # flag for a missing value; outside the normalised range [-1, 1]
 JOINTS = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow")
 # the same joints in the iCub model (URDF); the recordings' /joint_states use these names
 URDF_JOINTS: dict[str, str] = dict(zip(JOINTS, ("r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow")))
-VISION = ("x_L", "y_L", "x_R", "y_R")
+# the two eye cameras, and the side that names each eye's columns (x_L, lost.R ...)
+EYES = ("left", "right")
+SIDE: dict[str, str] = {"left": "L", "right": "R"}
+EYE_SIDES = tuple(SIDE.values())  # L, R
+EYE_VISION: dict[str, tuple[str, str]] = {s: (f"x_{s}", f"y_{s}") for s in EYE_SIDES}  # side -> its (x, y) channels
+VISION = tuple(c for xy in EYE_VISION.values() for c in xy)  # x_L, y_L, x_R, y_R
 
 # signal -> (channel names, physical unit)
 SIGNALS: dict[str, tuple[tuple[str, ...], str]] = {
@@ -110,6 +115,19 @@ def apply_mask(y: np.ndarray, mask: np.ndarray) -> np.ndarray:
 
 def channel_index(name: str) -> int:
     return CHANNELS.index(name)
+
+
+def eye_px(d) -> np.ndarray:
+    """The Euclidean distance per eye, N x 2 (L, R), of rows of v differences (x_L, y_L, x_R, y_R)
+    in px: the pixel scores of the prediction, the imitation and their figures."""
+    d = np.atleast_2d(d)
+    return np.stack([np.hypot(d[:, 0], d[:, 1]), np.hypot(d[:, 2], d[:, 3])], 1)
+
+
+def eye_px_mean(d) -> np.ndarray:
+    """Per row, the mean over the two eyes of ``eye_px``."""
+    e = eye_px(d)
+    return (e[:, 0] + e[:, 1]) / 2
 
 
 def shift_to_prev(y: np.ndarray) -> np.ndarray:

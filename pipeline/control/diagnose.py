@@ -52,10 +52,7 @@ TV = [f"target.{c}" for c in V]
 BINS = [(0, 5), (5, 10), (10, 20), (20, 40), (40, 1000)]  # px, |4-vector|
 
 
-def px(d: np.ndarray) -> np.ndarray:
-    """Mean over the two eyes of the Euclidean px distance, per row of (x_L, y_L, x_R, y_R)."""
-    d = np.atleast_2d(d)
-    return (np.hypot(d[:, 0], d[:, 1]) + np.hypot(d[:, 2], d[:, 3])) / 2
+px = layout.eye_px_mean  # mean over the two eyes of the Euclidean px distance, per row of (x_L, y_L, x_R, y_R)
 
 
 def _binned(size, values, how=np.median) -> dict:

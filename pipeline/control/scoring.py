@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.layout import eye_px
+
 
 def vision(target_px: np.ndarray, got_px: np.ndarray, half_range: np.ndarray) -> dict:
     """Scores over the rows where both are finite (N x 4 px each)."""
@@ -23,7 +25,7 @@ def vision(target_px: np.ndarray, got_px: np.ndarray, half_range: np.ndarray) ->
                 "px_rmse": None, "steps": 0}
     d = got_px[ok] - target_px[ok]
     dn = d / np.asarray(half_range, float)
-    dist = np.stack([np.hypot(d[:, 0], d[:, 1]), np.hypot(d[:, 2], d[:, 3])], 1)
+    dist = eye_px(d)
     return {"mse_percent": float(np.mean(dn ** 2) / 4 * 100), "px_mean": float(dist.mean()),
             "px_mean_L": float(dist[:, 0].mean()), "px_mean_R": float(dist[:, 1].mean()),
             "px_rmse": float(np.sqrt(np.mean(dist ** 2))), "steps": n}

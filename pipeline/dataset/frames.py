@@ -19,8 +19,7 @@ from pipeline import layout
 from pipeline.errors import DataError
 from pipeline.dataset import tables
 from pipeline.io import write_json
-
-EYE_SIDES = ("L", "R")
+from pipeline.layout import EYE_SIDES
 
 
 def _cols(prefix: str, names) -> list[str]:

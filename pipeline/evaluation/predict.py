@@ -39,7 +39,6 @@ SECTION = "predict"
 V_T = layout.BLOCKS["v_t"]
 V_PREV = layout.BLOCKS["v_prev"]
 V_NAMES = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
-EYES = {"L": [V_NAMES.index("x_L"), V_NAMES.index("y_L")], "R": [V_NAMES.index("x_R"), V_NAMES.index("y_R")]}
 PAPER = {"self": {"one_step": 0.21, "multi_step_50": 0.42},
          "others": {"piano_human": 0.64, "free_motion": 0.69}}
 
@@ -205,7 +204,7 @@ def std_scale(fn, seq: Sequence, shift_mask: np.ndarray) -> dict:
 def scores(pred: np.ndarray, std: np.ndarray, truth: np.ndarray, half: np.ndarray) -> dict:
     """pred, std, truth: n x 4 on the [-1, 1] scale; half: px per unit, per channel."""
     d_px = (pred - truth) * half
-    eye = np.stack([np.hypot(d_px[:, i], d_px[:, j]) for i, j in EYES.values()], 1)
+    eye = layout.eye_px(d_px)
     inside = np.abs(pred - truth) <= std  # calibration: about 68 % for a calibrated Gaussian
     return {"mse_percent": mse_percent(pred, truth), "px_mean": float(eye.mean()),
             "px_rmse": float(np.sqrt(np.mean(d_px ** 2))), "std_px_mean": float(np.mean(std * half)),

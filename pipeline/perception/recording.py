@@ -19,10 +19,7 @@ from mcap.reader import make_reader
 from pipeline.capture.reading import decoders
 from pipeline.errors import DataError
 from pipeline.io import check_input
-from pipeline.layout import JOINTS, URDF_JOINTS
-
-EYES = ("left", "right")
-SIDE = {"left": "L", "right": "R"}
+from pipeline.layout import EYES, JOINTS, SIDE, URDF_JOINTS  # noqa: F401 (EYES, SIDE: read as R.EYES, R.SIDE)
 
 # topic -> schema name the capture writes (docs/simulation.md)
 SCHEMAS = {

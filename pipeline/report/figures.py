@@ -190,9 +190,6 @@ def baseline_curves(multi: pd.DataFrame, keep=None) -> dict[str, np.ndarray]:
     pos = {s: i for i, s in enumerate(starts)}
     out = {"step": [], "rows": [], "model": [], "hold": [], "constant_velocity": []}
 
-    def eye(d):
-        return (np.hypot(d[:, 0], d[:, 1]) + np.hypot(d[:, 2], d[:, 3])) / 2
-
     rows = multi if keep is None else multi[np.asarray(keep, bool)]
     for n, g in rows[rows["start"].isin(starts)].groupby("step"):
         i = np.array([pos[s] for s in g["start"]])
@@ -200,9 +197,9 @@ def baseline_curves(multi: pd.DataFrame, keep=None) -> dict[str, np.ndarray]:
         m = g[[f"mean.{v}" for v in I.V]].to_numpy(float)
         out["step"].append(int(n))
         out["rows"].append(int(len(g)))
-        out["model"].append(float(eye(m - t).mean()))
-        out["hold"].append(float(eye(now[i] - t).mean()))
-        out["constant_velocity"].append(float(eye(now[i] + n * (now[i] - before[i]) - t).mean()))
+        out["model"].append(float(layout.eye_px_mean(m - t).mean()))
+        out["hold"].append(float(layout.eye_px_mean(now[i] - t).mean()))
+        out["constant_velocity"].append(float(layout.eye_px_mean(now[i] + n * (now[i] - before[i]) - t).mean()))
     return {k: np.asarray(v) for k, v in out.items()}
 
 

@@ -25,8 +25,8 @@ from pipeline.io import read_json
 
 V = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
 JOINTS = layout.JOINTS
-EYES = {"L": ("x_L", "y_L"), "R": ("x_R", "y_R")}  # eye -> its (x, y) v channels
-EYE_NAMES = {"L": "left", "R": "right"}
+EYES = layout.EYE_VISION  # eye (L, R) -> its (x, y) v channels
+EYE_NAMES = {side: eye for eye, side in layout.SIDE.items()}  # L -> left
 
 PREDICTION_ONE = ["source", "sample", *[f"{k}.{v}" for k in ("true", "mean", "std") for v in V]]
 PREDICTION_MULTI = [*PREDICTION_ONE, "start", "step"]

@@ -13,12 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
+from pipeline.layout import EYES  # noqa: F401 (read as cameras.EYES)
+
 WIDTH, HEIGHT = 320, 240
 FX = FY = 257.34
 CX, CY = 160.0, 120.0
 EYE_CENTRE = np.array([0.0, 0.1049, 0.0456])  # on `head`
 HALF_BASELINE = 0.034
-EYES = ("left", "right")
 
 # head (x left, y up, z gaze) -> optical (x right, y down, z gaze)
 _HEAD_TO_OPTICAL = np.diag([-1.0, -1.0, 1.0])
