@@ -30,7 +30,7 @@ from pipeline.control.plant import Plant
 from pipeline.capture.record import scene_config
 from pipeline.dataset import frames as F
 from pipeline.dataset.normalisation import Normalisation
-from pipeline.dataset.tables import read_complete, write_table
+from pipeline.dataset.tables import TRAJECTORY, read_complete, write_table
 from pipeline.errors import ParamError
 from pipeline.io import write_json
 from pipeline.models import load_checkpoint
@@ -40,8 +40,6 @@ from pipeline.perception import centre, config as track_config
 log = logging.getLogger(__name__)
 
 PAPER = {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13}}  # MSE% on the 4 v dims
-TRAJECTORY_COLUMNS = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
-                      *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
 
 
 def add_arguments(parser) -> None:
@@ -57,17 +55,9 @@ def add_arguments(parser) -> None:
 
 
 def _rows(run) -> list[dict]:
-    out = []
-    for r in run.rows:
-        d = {"target": run.target, "controller": run.controller, "step": r["step"], "time": r["time"]}
-        d.update({f"target.{c}": x for c, x in zip(T.V, r["target"])})
-        d.update({c: x for c, x in zip(T.V, r["v"])})
-        d.update({c: x for c, x in zip(T.V_TRUE, r["v_true"])})
-        d.update({f"q.{j}": x for j, x in zip(layout.JOINTS, r["q"])})
-        d.update({f"u.{j}": x for j, x in zip(layout.JOINTS, r["u"])})
-        d["status"] = r["status"]
-        out.append(d)
-    return out
+    """The run's steps as rows of trajectories.parquet (columns: tables.TRAJECTORY)."""
+    return [dict(zip(TRAJECTORY, [run.target, run.controller, r["step"], r["time"], *r["target"], *r["v"],
+                                  *r["v_true"], *r["q"], *r["u"], r["status"]], strict=True)) for r in run.rows]
 
 
 def score(runs, half_range) -> dict:
@@ -307,7 +297,7 @@ def command_choice(model_scores: dict, command_runs: dict, command: str, half_ra
 def tables(args, cfg: ImitateConfig, results: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
     """(trajectories, notes played, the tables' metadata) of every run."""
     all_runs = [r for by in results.values() for runs in by.values() for r in runs]
-    traj = pd.DataFrame([row for r in all_runs for row in _rows(r)], columns=TRAJECTORY_COLUMNS)
+    traj = pd.DataFrame([row for r in all_runs for row in _rows(r)], columns=TRAJECTORY)
     notes = pd.DataFrame([{"target": r.target, "controller": r.controller, "time": t, "note": int(n), "velocity": int(v)}
                           for r in all_runs for t, n, v in r.notes],
                          columns=["target", "controller", "time", "note", "velocity"]).astype(

@@ -22,10 +22,6 @@ from pipeline.io import write_json
 from pipeline.layout import EYE_SIDES
 
 
-def _cols(prefix: str, names) -> list[str]:
-    return [f"{prefix}.{n}" for n in names]
-
-
 # feature -> (dtype, axis names, unit, description); the column of axis n is "<feature>.<n>",
 # a scalar feature (no axis names) is the one column "<feature>"
 FEATURES: dict[str, tuple[str, tuple[str, ...], str, str]] = {
@@ -50,7 +46,7 @@ FEATURES: dict[str, tuple[str, tuple[str, ...], str, str]] = {
 
 def columns(feature: str) -> list[str]:
     names = FEATURES[feature][1]
-    return _cols(feature, names) if names else [feature]
+    return tables.named(feature, names) if names else [feature]
 
 
 ALL_COLUMNS = [c for f in FEATURES for c in columns(f)]

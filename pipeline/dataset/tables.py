@@ -22,8 +22,18 @@ from pipeline import layout
 from pipeline.errors import DataError
 from pipeline.io import atomic_path, check_input
 
-INPUT = [f"input.{c}" for c in layout.CHANNELS]
-TARGET = [f"target.{c}" for c in layout.CHANNELS]
+
+def named(prefix: str, names) -> list[str]:
+    """Column names ``<prefix>.<name>`` (``v.x_L``, ``q.elbow``, ``target.q_t.elbow``)."""
+    return [f"{prefix}.{n}" for n in names]
+
+
+INPUT = named("input", layout.CHANNELS)
+TARGET = named("target", layout.CHANNELS)
+# the imitation's trajectories (`imitate` writes them, the report reads them): one row per target,
+# controller and step; v in px (target, tracked, true), q in deg, u in deg/s
+TRAJECTORY = ["target", "controller", "step", "time", *named("target.v", layout.VISION), *named("v", layout.VISION),
+              *named("v_true", layout.VISION), *named("q", layout.JOINTS), *named("u", layout.JOINTS), "status"]
 
 
 def write_table(path, df: pd.DataFrame, meta: dict) -> None:

@@ -18,20 +18,18 @@ from pathlib import Path
 import pandas as pd
 
 from pipeline import layout
-from pipeline.dataset.tables import read_table
+from pipeline.dataset.tables import TRAJECTORY, read_table
 from pipeline.errors import DataError
 from pipeline.io import field as get  # noqa: F401 (the readers' lookup, used as I.get)
 from pipeline.io import read_json
 
 V = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
-JOINTS = layout.JOINTS
 EYES = layout.EYE_VISION  # eye (L, R) -> its (x, y) v channels
 EYE_NAMES = {side: eye for eye, side in layout.SIDE.items()}  # L -> left
 
 PREDICTION_ONE = ["source", "sample", *[f"{k}.{v}" for k in ("true", "mean", "std") for v in V]]
 PREDICTION_MULTI = [*PREDICTION_ONE, "start", "step"]
-IMITATION = ["target", "controller", "step", "time", *[f"target.v.{v}" for v in V], *[f"v.{v}" for v in V],
-             *[f"v_true.{v}" for v in V], *[f"q.{j}" for j in JOINTS], *[f"u.{j}" for j in JOINTS], "status"]
+IMITATION = TRAJECTORY
 NOTES = ["target", "controller", "time", "note", "velocity"]
 FRAMES = ["sample", *[f"v.{v}" for v in V], *[f"v_true.{v}" for v in V]]
 
