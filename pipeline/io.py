@@ -317,6 +317,18 @@ def write_text(path, text: str) -> None:
         tmp.write_text(text)
 
 
+def save_figure(fig, path, dpi: int, format: str | None = None, **savefig) -> Path:
+    """A matplotlib figure written atomically, then closed; ``format`` by default the one the
+    path's suffix names (png, svg)."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=format or path.suffix.lstrip(".").lower(), dpi=dpi, **savefig)
+    plt.close(fig)
+    return path
+
+
 def sha256(path) -> str:
     h = hashlib.sha256()
     with open(check_input(path), "rb") as f:

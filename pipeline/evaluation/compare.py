@@ -1,7 +1,7 @@
 """`compare`: the paper's Table 4 for any set of models: forward / inverse / imitation, each
 median [Q1; Q3] MSE% over seeds, read from the metrics JSON that `evaluate` writes for each
-model, with the paper's numbers beside its six rows. Writes a markdown table, a JSON and an SVG
-chart (drawn here: no plotting library needed).
+model, with the paper's numbers beside its six rows. Writes a markdown table, a JSON and the
+chart (matplotlib; SVG or PNG by the file's suffix: the report's figure is the same chart).
 
     python -m pipeline compare --model mvae=reports/metrics.json --model vae=runs/vae/reports/metrics.json \
         --out reports/comparison.md --json reports/comparison.json --chart reports/comparison.svg
@@ -12,15 +12,13 @@ gets that row's numbers; ``--paper-row label=row`` maps any other label to one (
 
 from __future__ import annotations
 
-import math
-from html import escape
 from pathlib import Path
 
 import numpy as np
 
 from pipeline.errors import DataError, PipelineError
 from pipeline.evaluation.metrics import summarise
-from pipeline.io import read_json, write_json, write_text
+from pipeline.io import read_json, save_figure, write_json, write_text
 
 CASES = ("forward_model", "inverse_model", "imitation")
 CASE_LABELS = {"forward_model": "forward", "inverse_model": "inverse", "imitation": "imitation"}
@@ -51,7 +49,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--title", default="Comparison with other methods (paper, Table 4)", help="the table's title")
     parser.add_argument("--out", default="reports/comparison.md", help="the table (markdown)")
     parser.add_argument("--json", default="reports/comparison.json", help="the table's cells (JSON)")
-    parser.add_argument("--chart", default="reports/comparison.svg", help="SVG chart ('' for none)")
+    parser.add_argument("--chart", default="reports/comparison.svg",
+                        help="the chart, SVG or PNG by its suffix ('' for none)")
 
 
 def _pairs(items: list[str], what: str) -> list[tuple[str, str]]:
@@ -156,51 +155,91 @@ def markdown(result: dict) -> str:
     return "\n".join(lines)
 
 
-def svg(result: dict) -> str:
-    """Three panels (forward, inverse, imitation); per model a bar to the median, a whisker
-    from Q1 to Q3, and a diamond at the paper's median. Log scale: the errors span 3 decades."""
+# the chart's SVG the same bytes for the same numbers (fixed element ids, no date), its text as text
+SVG_RC = {"svg.hashsalt": "pipeline.evaluation.compare", "svg.fonttype": "none"}
+
+
+def chart(path, result: dict, dpi: int = 110, min_seeds: int = 5) -> Path:
+    """The paper's comparison chart (its Fig. 12), as PNG or SVG by the path's suffix: per case,
+    a point per model at its median MSE% with whiskers Q1-Q3 (only from ``min_seeds`` seeds or
+    more), the paper's median as a red diamond with its Q1-Q3; log axis, no bars (a bar length
+    means nothing on a log axis)."""
+    import matplotlib
+
+    fig = chart_figure(result, min_seeds)
+    extra = {"metadata": {"Date": None}} if Path(path).suffix.lower() == ".svg" else {}
+    with matplotlib.rc_context(SVG_RC):
+        return save_figure(fig, path, dpi, **extra)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def chart_limits(models: list[dict]) -> tuple[float, float]:
+    """The log axis' decades around every median and quartile, ours and the paper's."""
+    values = [m["scores"][c][k] for m in models for c in CASES for k in ("q1", "median", "q3")]
+    values += [m["paper"][c][k] for m in models if m.get("paper") for c in CASES for k in ("q1", "median", "q3")]
+    values = [v for v in values if v > 0]
+    lo = 10.0 ** np.floor(np.log10(min(values))) if values else 1e-2
+    hi = 10.0 ** np.ceil(np.log10(max(values))) if values else 1e2
+    return lo, hi
+
+
+def chart_figure(result: dict, min_seeds: int = 5):
+    """The chart's matplotlib figure: a panel per case, a row per model (the first on top)."""
+    import matplotlib.ticker
+
+    plt = _pyplot()
     models = result["models"]
-    values = [v for m in models for c in CASES for v in (m["scores"][c]["q1"], m["scores"][c]["q3"])]
-    values += [m["paper"][c]["median"] for m in models if m["paper"] for c in CASES]
-    lo = 10 ** math.floor(math.log10(max(min(v for v in values if v > 0), 1e-3)))
-    hi = 10 ** math.ceil(math.log10(max(values)))
-    label_w, panel_w, gap, row_h, top = 190, 250, 20, 22, 50
-    height = top + row_h * len(models) + 50
-    width = label_w + len(CASES) * (panel_w + gap)
+    fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 0.45 * len(models) + 1.8), sharey=True)
+    lo, hi = chart_limits(models)
+    for ax, c in zip(axes, CASES):
+        _chart_panel(ax, models, c, min_seeds)
+        ax.set_xscale("log")
+        ax.set_xlim(lo, hi)
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.grid(axis="x", color="0.9")
+        ax.set_title(CASE_LABELS[c], fontsize=10)
+        ax.set_xlabel("MSE% (log axis)", fontsize=8)
+        ax.tick_params(labelsize=8)
+    axes[0].set_yticks(np.arange(len(models)), [f"{m['label']} ({len(m.get('seeds', []))} seeds)" for m in models])
+    axes[0].set_ylim(len(models) - 0.5, -0.5)  # the first model on top
+    handles, labels = axes[0].get_legend_handles_labels()
+    for ax in axes[1:]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=len(labels), frameon=False)
+    fig.suptitle(f"{result.get('title', 'Comparison')}: models {', '.join(m['label'] for m in models)}", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
+    return fig
 
-    def x_of(panel: int, v: float) -> float:
-        v = min(max(v, lo), hi)
-        return label_w + panel * (panel_w + gap) + panel_w * (math.log10(v) - math.log10(lo)) / (math.log10(hi) - math.log10(lo))
 
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
-           f'font-family="sans-serif" font-size="11">',
-           f'<rect width="{width}" height="{height}" fill="white"/>',
-           f'<text x="{width / 2}" y="16" text-anchor="middle" font-size="13">{escape(result["title"])}: '
-           f'MSE% median, bar; [Q1; Q3], whisker; paper, diamond (log scale)</text>']
-    for p, c in enumerate(CASES):
-        x0 = label_w + p * (panel_w + gap)
-        out.append(f'<text x="{x0 + panel_w / 2}" y="{top - 12}" text-anchor="middle" font-weight="bold">{CASE_LABELS[c]}</text>')
-        decade = lo
-        while decade <= hi * 1.0001:
-            x = x_of(p, decade)
-            out.append(f'<line x1="{x:.1f}" y1="{top - 4}" x2="{x:.1f}" y2="{top + row_h * len(models)}" stroke="#ddd"/>')
-            out.append(f'<text x="{x:.1f}" y="{top + row_h * len(models) + 14}" text-anchor="middle">{decade:g}</text>')
-            decade *= 10
-        for i, m in enumerate(models):
-            y = top + i * row_h + row_h / 2
-            s = m["scores"][c]
-            out.append(f'<rect x="{x0}" y="{y - 6}" width="{x_of(p, s["median"]) - x0:.1f}" height="12" fill="#4c78a8"/>')
-            out.append(f'<line x1="{x_of(p, s["q1"]):.1f}" y1="{y}" x2="{x_of(p, s["q3"]):.1f}" y2="{y}" stroke="black" stroke-width="1.5"/>')
-            out.append(f'<text x="{min(x_of(p, s["q3"]) + 4, x0 + panel_w - 30):.1f}" y="{y - 7}" font-size="9">{s["median"]:.2f}</text>')
-            if m["paper"]:
-                px = x_of(p, m["paper"][c]["median"])
-                out.append(f'<path d="M{px:.1f},{y - 5} l5,5 l-5,5 l-5,-5 z" fill="#e45756" stroke="black" stroke-width="0.5"/>')
+def _chart_panel(ax, models: list[dict], case: str, min_seeds: int) -> None:
+    """One case: per model our median (whiskers from ``min_seeds`` seeds) and the paper's."""
     for i, m in enumerate(models):
-        y = top + i * row_h + row_h / 2 + 4
-        out.append(f'<text x="{label_w - 8}" y="{y}" text-anchor="end">{escape(m["label"])}</text>')
-    out.append(f'<text x="{width / 2}" y="{height - 8}" text-anchor="middle">MSE% (log scale)</text>')
-    out.append("</svg>")
-    return "\n".join(out) + "\n"
+        sc = m["scores"][case]
+        whisk = sc.get("n", 0) >= min_seeds
+        ax.errorbar([sc["median"]], [i - 0.12],
+                    xerr=[[sc["median"] - sc["q1"]], [sc["q3"] - sc["median"]]] if whisk else None,
+                    fmt="o", color="tab:blue", ecolor="black", capsize=3, ms=5,
+                    label="ours: median" + (" [Q1; Q3]" if whisk else "") if i == 0 else None)
+        seeds = "" if whisk else f" ({sc.get('n', '?')} seed{'s' if sc.get('n') != 1 else ''})"
+        ax.text(max(sc["q3"] if whisk else sc["median"], sc["median"]) * 1.15, i - 0.12, f"{sc['median']:.2f}" + seeds,
+                fontsize=6.5, va="center")
+        p = (m.get("paper") or {}).get(case)
+        if p:
+            ax.errorbar([p["median"]], [i + 0.18], xerr=[[p["median"] - p["q1"]], [p["q3"] - p["median"]]],
+                        fmt="D", color="tab:red", ecolor="tab:red", capsize=2, ms=4,
+                        label="paper: median [Q1; Q3]" if not any((mm.get("paper") or {}).get(case)
+                                                                  for mm in models[:i]) else None)
 
 
 def run(args) -> int:
@@ -210,7 +249,7 @@ def run(args) -> int:
     write_text(args.out, table)
     write_json(args.json, result)
     if args.chart:
-        write_text(args.chart, svg(result))
+        chart(args.chart, result)
     print(table)
     return 0
 

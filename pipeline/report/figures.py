@@ -17,7 +17,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from pipeline import layout  # noqa: E402
-from pipeline.io import atomic_path  # noqa: E402
+from pipeline.io import save_figure  # noqa: E402
 from pipeline.report import inputs as I  # noqa: E402
 
 TRUE, MEAN, BAND = "black", "tab:blue", "tab:blue"
@@ -27,13 +27,9 @@ WIDTH, HEIGHT = 320, 240
 
 
 def _save(fig, path, dpi: int, tight: bool = True) -> Path:
-    path = Path(path)
     if tight:
         fig.tight_layout(rect=(0, 0, 1, 0.97))  # room for the suptitle
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi, format="png")
 
 
 def gapped(x, *ys, step: int = 1):
@@ -392,58 +388,6 @@ def imitation_profiles(path, traj: pd.DataFrame, dpi: int = 110, keys: dict | No
     fig.suptitle(f"Imitation: x / y profiles, left eye (the paper's) and right eye; targets {', '.join(targets)}",
                  fontsize=10)
     return _save(fig, path, dpi)
-
-
-def comparison(path, result: dict, dpi: int = 110, min_seeds: int = 5) -> Path:
-    """The paper's comparison chart: per case, a point per model at its median MSE% with
-    whiskers Q1-Q3 (only from ``min_seeds`` seeds or more), the paper's median as a red
-    diamond with its Q1-Q3; log axis, no bars (a bar length means nothing on a log axis)."""
-    from pipeline.evaluation.compare import CASE_LABELS, CASES
-
-    models = result["models"]
-    fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 0.45 * len(models) + 1.8), sharey=True)
-    y = np.arange(len(models))
-    values = [m["scores"][c][k] for m in models for c in CASES for k in ("q1", "median", "q3")]
-    values += [m["paper"][c][k] for m in models if m.get("paper") for c in CASES for k in ("q1", "median", "q3")]
-    values = [v for v in values if v > 0]
-    lo = 10.0 ** np.floor(np.log10(min(values))) if values else 1e-2
-    hi = 10.0 ** np.ceil(np.log10(max(values))) if values else 1e2
-    for ax, c in zip(axes, CASES):
-        for i, m in enumerate(models):
-            sc = m["scores"][c]
-            whisk = sc.get("n", 0) >= min_seeds
-            ax.errorbar([sc["median"]], [i - 0.12],
-                        xerr=[[sc["median"] - sc["q1"]], [sc["q3"] - sc["median"]]] if whisk else None,
-                        fmt="o", color="tab:blue", ecolor="black", capsize=3, ms=5,
-                        label="ours: median" + (" [Q1; Q3]" if whisk else "") if i == 0 else None)
-            ax.text(max(sc["q3"] if whisk else sc["median"], sc["median"]) * 1.15, i - 0.12,
-                    f"{sc['median']:.2f}" + ("" if whisk else f" ({sc.get('n', '?')} seed{'s' if sc.get('n') != 1 else ''})"),
-                    fontsize=6.5, va="center")
-            p = (m.get("paper") or {}).get(c)
-            if p:
-                ax.errorbar([p["median"]], [i + 0.18], xerr=[[p["median"] - p["q1"]], [p["q3"] - p["median"]]],
-                            fmt="D", color="tab:red", ecolor="tab:red", capsize=2, ms=4,
-                            label="paper: median [Q1; Q3]" if not any((mm.get("paper") or {}).get(c)
-                                                                      for mm in models[:i]) else None)
-        ax.set_xscale("log")
-        ax.set_xlim(lo, hi)
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.grid(axis="x", color="0.9")
-        ax.set_title(CASE_LABELS[c], fontsize=10)
-        ax.set_xlabel("MSE% (log axis)", fontsize=8)
-        ax.tick_params(labelsize=8)
-    axes[0].set_yticks(y, [f"{m['label']} ({len(m.get('seeds', []))} seeds)" for m in models])
-    axes[0].set_ylim(len(models) - 0.5, -0.5)  # the first model on top
-    handles, labels = axes[0].get_legend_handles_labels()
-    for ax in axes[1:]:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=len(labels), frameon=False)
-    fig.suptitle(f"{result.get('title', 'Comparison')}: models {', '.join(m['label'] for m in models)}", fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.97))
-    return _save(fig, path, dpi, tight=False)
 
 
 TRAIN_CURVES = ("loss", "recon", "kl", "nll")

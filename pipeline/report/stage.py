@@ -19,6 +19,7 @@ import pandas as pd
 
 from pipeline import params as P
 from pipeline.errors import DataError
+from pipeline.evaluation.compare import chart
 from pipeline.io import write_text
 from pipeline.report import figures as FIG, inputs as I, page as PG, sources as SRC
 from pipeline.report.config import ReportConfig, from_params
@@ -463,7 +464,7 @@ def comparison_section(b: Build) -> None:
                f"{b.source(a.comparison)}:", "",
                *PT.comparison_table(cmp_, a.comparison, a.comparison_params, b.prm_raw), ""]
     s.links.append(Path(a.comparison))
-    path = b.timed("comparison", FIG.comparison, b.figure_path("comparison"), cmp_, b.cfg.dpi)
+    path = b.timed("comparison", chart, b.figure_path("comparison"), cmp_, b.cfg.dpi)
     b.page.figure(s, path, "comparison chart", "Per case, each model's median MSE% (point) with whiskers Q1-Q3 "
                   "where it has five seeds or more, the paper's median (red diamond) with its Q1-Q3; log axis, no bars: "
                   "the paper's Fig. 12.")

@@ -75,11 +75,41 @@ def test_run_writes_table_json_and_a_valid_svg(tmp_path, two):
     assert [m["label"] for m in data["models"]] == ["mvae", "vae"]
     assert data["models"][1]["scores"]["inverse_model"]["median"] == 11.0
     assert data["models"][1]["paper"]["forward_model"]["median"] == 19.37
-    root = ET.fromstring((tmp_path / "c.svg").read_text())
+    svg = (tmp_path / "c.svg").read_text()
+    root = ET.fromstring(svg)
     assert root.tag.endswith("svg")
-    texts = [t.text for t in root.iter() if t.tag.endswith("text")]
-    assert {"forward", "inverse", "imitation", "mvae", "vae"} <= set(texts)
+    texts = {"".join(t.itertext()).strip() for t in root.iter() if t.tag.endswith("text")}
+    assert {"forward", "inverse", "imitation", "mvae (5 seeds)", "vae (5 seeds)"} <= texts
     assert (tmp_path / "c.md").read_text().startswith("# T")
+    assert compare.run(args) == 0 and (tmp_path / "c.svg").read_text() == svg  # the same bytes: no date, fixed ids
+
+
+def test_the_comparison_chart_draws_points_not_bars_and_whiskers_only_from_five_seeds(tmp_path, monkeypatch):
+    s = lambda m, n: {"median": m, "q1": m * 0.9, "q3": m * 1.1, "n": n}
+    result = {"title": "t", "models": [
+        {"label": "mvae", "seeds": list(range(10)), "scores": {c: s(1.0, 10) for c in compare.CASES},
+         "paper": {c: {"median": 1.1, "q1": 1.0, "q3": 1.2} for c in compare.CASES}},
+        {"label": "vae", "seeds": [0, 1], "scores": {c: s(2.0, 2) for c in compare.CASES}, "paper": None}]}
+    seen = {}
+    save = compare.save_figure
+
+    def spy(fig, path, dpi, **kw):
+        seen["title"] = fig._suptitle.get_text()
+        seen["bars"] = sum(len(a.patches) for a in fig.axes)
+        seen["errorbars"] = [(c.has_xerr, a.get_title()) for a in fig.axes for c in a.containers
+                             if hasattr(c, "has_xerr")]
+        return save(fig, path, dpi, **kw)
+
+    monkeypatch.setattr(compare, "save_figure", spy)
+    path = compare.chart(tmp_path / "cmp.png", result, 30)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "mvae, vae" in seen["title"]
+    assert seen["bars"] == 0  # no bar lengths on a log axis
+    # per panel: mvae (10 seeds) with whiskers, the paper's, vae (2) without
+    assert [x for x, t in seen["errorbars"] if t == "forward"] == [True, True, False]
+    import matplotlib.pyplot as plt
+
+    assert not plt.get_fignums()  # closed after saving
 
 
 def test_a_bad_model_argument_is_an_error(tmp_path):

@@ -1,6 +1,6 @@
 """The figures a reviewer reads: titles that name the rows they draw, no line across a gap in
 time, touch and sound in their own units, the multi-step rollout started two samples into a
-swing with its baselines, points with whiskers on the comparison chart."""
+swing with its baselines (the comparison chart: tests/evaluation/test_compare.py)."""
 
 from __future__ import annotations
 
@@ -81,21 +81,3 @@ def test_the_titles_name_the_rows_they_draw(tmp_path, titles):
     FIG.training(tmp_path / "train.png", curves, 30)
     sup, axes = titles["train.png"]
     assert "loss, recon, forward_model" in sup and len([a for a in axes if a]) == 3  # one panel per curve
-
-
-def test_the_comparison_chart_draws_points_not_bars_and_whiskers_only_from_five_seeds(tmp_path, titles):
-    s = lambda m, n: {"median": m, "q1": m * 0.9, "q3": m * 1.1, "n": n}
-    cases = ("forward_model", "inverse_model", "imitation")
-    result = {"title": "t", "models": [
-        {"label": "mvae", "seeds": list(range(10)), "scores": {c: s(1.0, 10) for c in cases},
-         "paper": {c: {"median": 1.1, "q1": 1.0, "q3": 1.2} for c in cases}},
-        {"label": "vae", "seeds": [0, 1], "scores": {c: s(2.0, 2) for c in cases}, "paper": None}]}
-    FIG.comparison(tmp_path / "cmp.png", result, 30)
-    sup, _ = titles["cmp.png"]
-    assert "mvae, vae" in sup
-    assert titles["cmp.png:bars"] == 0  # no bar lengths on a log axis
-    bars = titles["cmp.png:errorbars"]  # per panel: mvae (10 seeds) with whiskers, the paper's, vae (2) without
-    assert [x for x, t in bars if t == "forward"] == [True, True, False]
-    import matplotlib.pyplot as plt
-
-    assert not plt.get_fignums()  # closed after saving
