@@ -19,12 +19,7 @@ from pipeline import layout
 from pipeline.errors import DataError
 from pipeline.dataset import tables
 from pipeline.io import write_json
-
-EYE_SIDES = ("L", "R")
-
-
-def _cols(prefix: str, names) -> list[str]:
-    return [f"{prefix}.{n}" for n in names]
+from pipeline.layout import EYE_SIDES
 
 
 # feature -> (dtype, axis names, unit, description); the column of axis n is "<feature>.<n>",
@@ -51,7 +46,7 @@ FEATURES: dict[str, tuple[str, tuple[str, ...], str, str]] = {
 
 def columns(feature: str) -> list[str]:
     names = FEATURES[feature][1]
-    return _cols(feature, names) if names else [feature]
+    return tables.named(feature, names) if names else [feature]
 
 
 ALL_COLUMNS = [c for f in FEATURES for c in columns(f)]
