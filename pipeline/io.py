@@ -6,8 +6,8 @@ atomic writes (temporary path, then rename), all-or-nothing stages, and hashing.
   each a DataError naming the file.
 - ``check_output`` / ``check_output_dir``: an output whose path is a folder, or whose parent is
   a file or not writable, is an OutputError before any work is done.
-- ``atomic_path``: a temporary file beside the target (``.<name>.tmp-<pid>``), renamed onto it
-  on success. Inside ``transaction()`` (the CLI runs every stage in one) each replaced file is
+- ``atomic_path`` (``atomic_file``: the same, the file open): a temporary file beside the
+  target (``.<name>.tmp-<pid>``), renamed onto it on success. Inside ``transaction()`` (the CLI runs every stage in one) each replaced file is
   kept aside until the stage ends, so a stage that fails leaves every output as it was.
 - Temporary files of a run that died (its pid no longer alive) are removed by the next
   write of the same output (``remove_stale``).
@@ -25,8 +25,8 @@ from pathlib import Path
 
 from pipeline.errors import DataError, OutputError
 
-# .<name>.tmp-<pid> (atomic_path), .<name>.bak-<pid> (transaction) and .<name>.<pid>.partial
-# (capture.mcap_io.AtomicFile)
+# .<name>.tmp-<pid> (atomic_path, atomic_file), .<name>.bak-<pid> (transaction) and
+# .<name>.<pid>.partial (the MCAP writers' name before atomic_file: left by older runs)
 _STALE = re.compile(r"^\.(?P<name>.+?)(?:\.(?:tmp|bak)-(?P<pid1>\d+)|\.(?P<pid2>\d+)\.partial)$")
 
 
@@ -305,6 +305,14 @@ def atomic_path(final: str | os.PathLike):
         raise
     if tmp.exists():
         finish(tmp, final)
+
+
+@contextlib.contextmanager
+def atomic_file(final: str | os.PathLike, mode: str = "wb"):
+    """``atomic_path`` with the temporary file open: yield its stream (an MCAP writer's). The
+    stream is closed before the rename; an exception (Ctrl-C too) removes the file."""
+    with atomic_path(final) as tmp, open(tmp, mode) as stream:
+        yield stream
 
 
 def write_json(path, obj) -> None:

@@ -117,14 +117,12 @@ def test_an_output_that_cannot_be_written_fails_before_the_work(tmp_path, capsys
 
 
 def test_atomic_writers_name_a_folder_in_the_way_and_leave_no_partial_file(tmp_path):
-    from pipeline.capture.mcap_io import AtomicFile
-
     (tmp_path / "a.json").mkdir()
     (tmp_path / "b.mcap").mkdir()
     with pytest.raises(OutputError, match="a folder is in the way"):
         io.write_json(tmp_path / "a.json", {})
     with pytest.raises(OutputError, match="a folder is in the way"):
-        with AtomicFile(tmp_path / "b.mcap") as f:
+        with io.atomic_file(tmp_path / "b.mcap") as f:
             f.write(b"x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.mcap"]
 
@@ -158,15 +156,13 @@ def test_a_bad_second_recipe_is_named_and_nothing_is_written(tmp_path, capsys):
 
 
 def test_stale_temporary_files_of_a_dead_run_are_removed_by_the_next(tmp_path):
-    from pipeline.capture.mcap_io import AtomicFile
-
     dead, alive = _dead_pid(), os.getppid()
     stale = [tmp_path / f".train.parquet.tmp-{dead}", tmp_path / f".babbling.mcap.{dead}.partial"]
     live = tmp_path / f".train.parquet.tmp-{alive}"
     for p in (*stale, live):
         p.write_text("x")
     train, _ = _tables(tmp_path)  # writes train.parquet
-    with AtomicFile(tmp_path / "babbling.mcap") as f:
+    with io.atomic_file(tmp_path / "babbling.mcap") as f:
         f.write(b"x")
     assert not any(p.exists() for p in stale) and live.exists()
 

@@ -1,7 +1,8 @@
 """The `babble:` section of params.yaml, validated into a frozen dataclass.
 
-Every key must be known and every value of the right type and range; a wrong one raises a
-ParamError that names it (``babble.<key>``).
+Every key must be known and every value of the right type (the generic validator,
+pipeline.params.from_dict) and range (here); a wrong one raises a ParamError that names it
+(``babble.<key>``).
 """
 
 from __future__ import annotations
@@ -9,13 +10,9 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
-
-import yaml
-
+from pipeline import params as P
 from pipeline.capture.babbling import PATTERNS, SINES
-from pipeline.errors import DataError, ParamError
-from pipeline.io import read_text
+from pipeline.errors import ParamError
 from pipeline.layout import JOINTS
 from pipeline.simulation.robot import SPEED_LIMIT_DEG_S, START_DEG, urdf_arm_limits_deg
 
@@ -89,15 +86,8 @@ def _multiple(key: str, fast: float, slow: float, slow_key: str) -> None:
 
 
 def from_dict(raw) -> BabbleConfig:
-    if raw is None:
-        raw = {}
-    if not isinstance(raw, dict):
-        raise ParamError(SECTION, f"expected a mapping, got {type(raw).__name__}")
-    known = {f.name for f in dataclasses.fields(BabbleConfig)}
-    for key in raw:
-        if key not in known:
-            raise ParamError(f"{SECTION}.{key}", f"unknown key; expected one of {sorted(known)}")
-    d = {**dataclasses.asdict(BabbleConfig()), **raw}
+    """The section validated: its keys and types by the generic validator, then the ranges."""
+    d = dataclasses.asdict(P.from_dict(BabbleConfig, raw, SECTION))
 
     out = {
         "seed": _number("seed", d["seed"], integer=True, lo=0),
@@ -184,15 +174,9 @@ def from_dict(raw) -> BabbleConfig:
 
 
 def load(path) -> BabbleConfig:
-    path = Path(path)
     source = str(path)
-    try:
-        doc = yaml.safe_load(read_text(path, "params file (YAML)"))
-    except DataError as exc:  # missing, a folder, unreadable, binary or not UTF-8
-        raise ParamError(SECTION, exc.problem, source=source) from None
-    except yaml.YAMLError as exc:
-        raise ParamError(SECTION, f"not valid YAML: {exc}", source=source) from None
-    if not isinstance(doc, dict) or SECTION not in doc:
+    doc = P.load_yaml(path)  # a file that is missing, unreadable or not a YAML mapping: ParamError
+    if SECTION not in doc:
         raise ParamError(SECTION, "section missing", source=source)
     try:
         return from_dict(doc[SECTION])

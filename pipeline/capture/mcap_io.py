@@ -8,8 +8,6 @@ beside the final one and renamed only when complete.
 from __future__ import annotations
 
 import json
-import os
-from pathlib import Path
 
 from foxglove_schemas_protobuf.CameraCalibration_pb2 import CameraCalibration
 from foxglove_schemas_protobuf.CompressedImage_pb2 import CompressedImage
@@ -204,32 +202,3 @@ def frame_transforms(t_ns: int, transforms) -> FrameTransforms:
     for parent, child, position, quat in transforms:
         _fill_transform(msg.transforms.add(parent_frame_id=parent, child_frame_id=child), t_ns, position, quat)
     return msg
-
-
-class AtomicFile:
-    """A file written under a temporary name beside ``path`` and renamed when committed.
-
-    If the block exits with an exception (including KeyboardInterrupt), the temporary file
-    is removed and nothing appears at ``path``.
-    """
-
-    def __init__(self, path):
-        self.path = Path(path)
-        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.partial")
-
-    def __enter__(self):
-        from pipeline.io import prepare_output
-
-        prepare_output(self.path)  # a folder in the way is an error now, not after the capture
-        self.stream = open(self.tmp, "wb")
-        return self.stream
-
-    def __exit__(self, exc_type, exc, tb):
-        from pipeline.io import finish
-
-        self.stream.close()
-        if exc_type is None:
-            finish(self.tmp, self.path)  # at the end of the stage's transaction, if any
-        else:
-            self.tmp.unlink(missing_ok=True)
-        return False

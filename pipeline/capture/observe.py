@@ -40,7 +40,7 @@ from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, 
 from pipeline.capture.reading import iter_messages
 from pipeline.capture.render_worker import snapshot
 from pipeline.errors import DataError, ParamError
-from pipeline.io import sha256
+from pipeline.io import atomic_file, sha256
 from pipeline.params import from_dict, load_yaml, require
 from pipeline.simulation import others, piano
 from pipeline.simulation.others import FreeMotionConfig, PianoHumanConfig
@@ -391,7 +391,7 @@ def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progre
 def capture_to(agent: str, cfg: ObserveConfig, babble: BabbleConfig, path, progress=None,
                reference: dict | None = None) -> ObserveStats:
     """Capture to ``path`` atomically: an interrupted capture leaves nothing there."""
-    with mcap_io.AtomicFile(path) as stream:
+    with atomic_file(path) as stream:
         return capture(agent, cfg, babble, stream, progress=progress, reference=reference)
 
 

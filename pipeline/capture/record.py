@@ -22,6 +22,7 @@ from pipeline.capture import mcap_io
 from pipeline.capture.babbling import Babbler, clip_to_limits
 from pipeline.capture.config import BabbleConfig
 from pipeline.capture.render_worker import make_renderer
+from pipeline.io import atomic_file
 from pipeline.layout import JOINTS
 from pipeline.simulation import cameras, piano
 from pipeline.simulation.link_frames import ROOT_LINK, WORLD, LinkTree, quat_from_matrix
@@ -285,5 +286,5 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
 
 def capture_to(cfg: BabbleConfig, path, progress=None, on_sample=None) -> CaptureStats:
     """Capture to ``path`` atomically: an interrupted capture leaves nothing there."""
-    with mcap_io.AtomicFile(path) as stream:
+    with atomic_file(path) as stream:
         return capture(cfg, stream, progress=progress, on_sample=on_sample)
