@@ -25,6 +25,7 @@ stages:
       - data/raw/babbling.mcap
       - pipeline/capture/statistics.py
       - pipeline/capture/reading.py
+      - pipeline/paper.py
     outs:
       # the twin's statistics beside the real robot's: read by summarise and the report
       - reports/metrics/babbling.json:
@@ -135,11 +136,12 @@ stages:
       - pipeline/models
       - pipeline/training
       - pipeline/dataset/tables.py
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/layout.py
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     params:
       - model
       - train
@@ -175,6 +177,8 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/metrics.py
+      - pipeline/paper.py
     params:
       - evaluate
       - cases
@@ -203,7 +207,7 @@ stages:
       - data/processed/others/piano_human.parquet
       - data/processed/others/free_motion.parquet
       - pipeline/evaluation/predict.py
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
       - pipeline/perception/recording.py
@@ -218,6 +222,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     params:
       - predict
       - cases
@@ -255,6 +260,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     params:
       - imitate
       - cases
@@ -286,6 +292,7 @@ stages:
       - pipeline/evaluation/summary.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     outs:
       - reports/metrics/summary.json
       - reports/tables/summary.md
@@ -528,11 +535,12 @@ stages:
         - pipeline/models
         - pipeline/training
         - pipeline/dataset/tables.py
-        - pipeline/evaluation/metrics.py
+        - pipeline/metrics.py
         - pipeline/layout.py
         - pipeline/params.py
         - pipeline/io.py
         - pipeline/errors.py
+        - pipeline/paper.py
       outs:
         - models/comparison/${key}
         - reports/comparison/${key}/dvclive
@@ -570,6 +578,8 @@ stages:
         - pipeline/params.py
         - pipeline/io.py
         - pipeline/errors.py
+        - pipeline/metrics.py
+        - pipeline/paper.py
       outs:
         - reports/comparison/${item}/metrics.json
         - reports/comparison/${item}/table.md
@@ -597,10 +607,11 @@ stages:
       - reports/comparison/poe/metrics.json
       - reports/comparison/mopoe/metrics.json
       - pipeline/evaluation/compare.py
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/layout.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     outs:
       - reports/metrics/comparison.json
       - reports/tables/comparison.md
@@ -635,7 +646,7 @@ stages:
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - pipeline/report
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/evaluation/summary.py
       - pipeline/evaluation/compare.py
       - pipeline/perception/observed.py
@@ -648,6 +659,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
       - data/processed/frames.parquet

@@ -35,7 +35,7 @@ from pipeline import params as P  # noqa: E402
 from pipeline.dataset import tables  # noqa: E402
 from pipeline.dataset.prepare import run as prepare  # noqa: E402
 from pipeline.evaluation.evaluate import row_sets  # noqa: E402
-from pipeline.evaluation.metrics import SCORES, score_all  # noqa: E402
+from pipeline.metrics import SCORES, score_all  # noqa: E402
 from pipeline.models import build_model  # noqa: E402
 from pipeline.models.inference import frozen  # noqa: E402
 from pipeline.training.loop import fit, predictor  # noqa: E402

@@ -232,15 +232,17 @@ def inherited_data(section, path: str):
     return out
 
 
-def load(path) -> Params:
+def load(path, check_model: typing.Callable[[dict, str], None] | None = None) -> Params:
+    """The pipeline's params file, validated. ``check_model(model_section, path)`` validates the
+    model section (pipeline.models.check_model_params: the registry knows its models, params
+    knows none); without it the section is only required to be a mapping."""
     path = str(path)
     raw = load_yaml(path)
     cases = parse_cases(raw.get("cases"), path)
     model = raw.get("model") or {}
     require(isinstance(model, dict), "model", "expected a mapping", path)
-    from pipeline.models import check_model_params  # the registry validates its own section
-
-    check_model_params(model, path)
+    if check_model is not None:
+        check_model(model, path)
     train = from_dict(Train, raw.get("train"), "train", path)
     t = train
     require(t.epochs > 0, "train.epochs", "expected an integer > 0", path)

@@ -3,6 +3,7 @@ import yaml
 
 from pipeline import params as P
 from pipeline.errors import ParamError
+from pipeline.models import check_model_params
 from tests.conftest import STUDY_PARAMS
 
 
@@ -39,9 +40,15 @@ def test_the_study_params_load():
     (lambda d: d["evaluate"].update(window=[10, 5]), "evaluate.window"),
 ])
 def test_a_wrong_key_or_value_is_named(tmp_path, edit, key):
+    # the model section is the registry's: the stages that use a model pass its validator
     with pytest.raises(ParamError) as e:
-        P.load(_with(tmp_path, edit))
+        P.load(_with(tmp_path, edit), check_model_params)
     assert e.value.key == key and key in str(e.value)
+
+
+def test_params_alone_leaves_the_model_section_to_the_registry(tmp_path):
+    prm = P.load(_with(tmp_path, lambda d: d["model"].update(name="gpt")))
+    assert prm.model["name"] == "gpt"
 
 
 def test_a_new_case_can_be_added(tmp_path):

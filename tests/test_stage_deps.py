@@ -11,7 +11,6 @@ Empty ``__init__.py`` files hold no code and are not required.
 
 from __future__ import annotations
 
-import ast
 import shlex
 from functools import cache
 from pathlib import Path
@@ -19,48 +18,10 @@ from pathlib import Path
 import pytest
 
 from pipeline.cli import COMMANDS
+from tests.project_imports import PACKAGE, ROOT, imported_names, module_file
 
-ROOT = Path(__file__).resolve().parents[1]
-PACKAGE = "pipeline"
 DVC_FILES = sorted(p.relative_to(ROOT) for p in ROOT.glob("**/dvc.yaml")
                    if ".venv" not in p.parts and ".dvc" not in p.parts)
-
-
-def module_file(name: str) -> Path | None:
-    """The file of a dotted module name of the project, or None (not ours, or not a module)."""
-    if name != PACKAGE and not name.startswith(PACKAGE + "."):
-        return None
-    base = ROOT.joinpath(*name.split("."))
-    if (base / "__init__.py").exists():
-        return base / "__init__.py"
-    if base.with_suffix(".py").exists():
-        return base.with_suffix(".py")
-    return None
-
-
-def _package_of(path: Path) -> str:
-    rel = path.relative_to(ROOT).with_suffix("")
-    parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
-    return ".".join(parts if path.name == "__init__.py" else parts[:-1])
-
-
-def imported_names(path: Path) -> set[str]:
-    """Dotted names of every module an ``import`` anywhere in ``path`` may load."""
-    tree = ast.parse(path.read_text(), filename=str(path))
-    names: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = _package_of(path).split(".")
-                base = base[: len(base) - (node.level - 1)]
-                mod = ".".join(base + ([node.module] if node.module else []))
-            else:
-                mod = node.module or ""
-            names.add(mod)
-            names.update(f"{mod}.{a.name}" for a in node.names)  # `from pkg import submodule`
-    return names
 
 
 @cache

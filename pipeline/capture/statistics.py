@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from pipeline import paper
 from pipeline.errors import DataError
 from pipeline.io import write_json
 from pipeline.layout import JOINTS, URDF_JOINTS, VISION
@@ -28,21 +29,15 @@ from pipeline.layout import JOINTS, URDF_JOINTS, VISION
 log = logging.getLogger(__name__)
 
 # --- the authors' values ---------------------------------------------------------------
-# The real iCub's babbling (Zambelli et al. 2019), sequential recording at 4 Hz, 1487 samples
-# (the authors' published test file), as measured for this project: lag-k autocorrelation
-# averaged over a block's channels; sign changes of each joint's velocity command; shares of
-# samples with touch / with a note sounding; one-step MSE% of v of hold still / constant
-# velocity. The lag-1 figures can be checked on the authors' training file (each row holds
-# t and t-1): tests/capture/test_statistics.py does when the file is beside the project.
-AUTHORS_RECORDING = "the authors' sequential recording (4 Hz, 1487 samples)"
+# The real iCub's babbling as measured for this project on the authors' published test file
+# (pipeline.paper.REAL_BABBLING). The lag-1 figures can be checked on the authors' training
+# file (each row holds t and t-1): tests/capture/test_statistics.py does when the file is
+# beside the project.
+AUTHORS_RECORDING = paper.AUTHORS_RECORDING
 # Ranges: implied by the paper's Table 3, where each MSE% (on the [-1, 1] scale / 4) sits
 # beside an error in units. An RMS error e on a channel of range R is e / (R / 2) on the
 # [-1, 1] scale, so MSE% = 100 (2 e / R)^2 / 4 = 100 (e / R)^2, and R = e / sqrt(MSE% / 100).
-PAPER_UNITS = {  # Table 3: (MSE%, the error in units)
-    "q": ((0.46, 1.29), (1.39, 2.24)),  # reconstruction complete, from vision only; deg
-    "v": ((0.05, 1.85),),  # px
-    "u": ((1.29, 2.16), (2.32, 2.89)),  # deg/s
-}
+PAPER_UNITS = paper.TABLE3_UNITS  # Table 3: (MSE%, the error in units) of q (deg), v (px), u (deg/s)
 
 
 def implied_range(mse_percent: float, error: float) -> float:
@@ -51,21 +46,13 @@ def implied_range(mse_percent: float, error: float) -> float:
 
 
 AUTHORS = {
-    "autocorrelation_lag1.u": (0.951, AUTHORS_RECORDING),
-    "autocorrelation_lag1.v": (0.958, AUTHORS_RECORDING),
-    "autocorrelation_lag1.q": (0.957, AUTHORS_RECORDING),
-    "autocorrelation_lag5.u": (0.09, AUTHORS_RECORDING),
-    "sign_change_interval.u": ((5.6, 5.9), AUTHORS_RECORDING + ", per joint"),
-    "share.touch": ((0.17, 0.22), AUTHORS_RECORDING),
-    "share.sound": ((0.04, 0.10), AUTHORS_RECORDING),
+    **paper.REAL_BABBLING,
     "range.q": (float(np.mean([implied_range(*c) for c in PAPER_UNITS["q"]])),
                 "the paper's Table 3: MSE% and deg of joint reconstruction, R = e / sqrt(MSE%/100)"),
     "range.v": (implied_range(*PAPER_UNITS["v"][0]),
                 "the paper's Table 3: MSE% and px of vision reconstruction, R = e / sqrt(MSE%/100)"),
     "range.u": (float(np.mean([implied_range(*c) for c in PAPER_UNITS["u"]])),
                 "the paper's Table 3: MSE% and deg/s of motor reconstruction, R = e / sqrt(MSE%/100)"),
-    "hold_mse_percent.v": (0.252, AUTHORS_RECORDING),
-    "constant_velocity_mse_percent.v": (0.190, AUTHORS_RECORDING),
 }
 # (kind, size): "abs" = within +-size of the value; "rel" = within +-size x the value (of a
 # range's ends); "within" = inside the authors' range

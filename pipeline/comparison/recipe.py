@@ -118,8 +118,9 @@ def _plain(obj):
 
 def check(path) -> None:
     from pipeline.dataset.build import config_from as dataset_config
+    from pipeline.models import check_model_params
 
-    dataset_config(P.load(path))
+    dataset_config(P.load(path, check_model_params))
 
 
 def _pairs(items: list[str], option: str, source: str) -> list[tuple[str, str]]:

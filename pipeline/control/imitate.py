@@ -19,7 +19,7 @@ import pandas as pd
 import torch
 from tqdm import tqdm
 
-from pipeline import layout, params as P
+from pipeline import layout, paper, params as P
 from pipeline.capture import config as babble_config
 from pipeline.control import scoring, targets as T
 from pipeline.control.cartesian import POINTS, CartesianController, Kinematics, calibrate
@@ -32,13 +32,13 @@ from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.tables import read_complete, write_table
 from pipeline.errors import ParamError
 from pipeline.io import write_json
-from pipeline.models import load_checkpoint
+from pipeline.models import check_model_params, load_checkpoint
 from pipeline.models.inference import frozen
 from pipeline.perception import centre, config as track_config
 
 log = logging.getLogger(__name__)
 
-PAPER = {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13}}  # MSE% on the 4 v dims
+PAPER = paper.IMITATION  # Table 3's imitation rows, MSE% on the 4 v dims
 TRAJECTORY_COLUMNS = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
                       *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
 
@@ -93,7 +93,7 @@ def score(runs, half_range) -> dict:
 
 def run(args) -> int:
     t_start = time.perf_counter()
-    prm = P.load(args.params)
+    prm = P.load(args.params, check_model_params)
     raw = prm.raw
     cfg = from_params(raw, prm.source)
     try:
@@ -238,10 +238,11 @@ def run(args) -> int:
     write_table(out / "notes.parquet", notes, {**meta, "kind": "imitation_notes"})
     write_json(args.metrics, metrics)
     b = metrics["targets"]["babbling"]
-    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian (%s) MSE%% %.3f (%.1f px); paper 0.48 / 1.07; "
+    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian (%s) MSE%% %.3f (%.1f px); paper %s / %s; "
              "%s MSE%% %.3f (%.1f px)",
              b["model"]["mse_percent"] or np.nan, b["model"]["px_mean"] or np.nan, cfg.cartesian_point,
              b["cartesian"]["mse_percent"] or np.nan, b["cartesian"]["px_mean"] or np.nan,
+             PAPER["babbling"]["model"], PAPER["babbling"]["cartesian"],
              reference.name, b[reference.name]["mse_percent"] or np.nan, b[reference.name]["px_mean"] or np.nan)
     log.info("wrote %s, %s in %.1f s", args.metrics, out, metrics["runtime_s"])
     return 0

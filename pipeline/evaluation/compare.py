@@ -18,27 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline import paper
 from pipeline.errors import DataError, PipelineError
-from pipeline.evaluation.metrics import summarise
+from pipeline.metrics import summarise
 from pipeline.io import read_json, write_json, write_text
 
 CASES = ("forward_model", "inverse_model", "imitation")
 CASE_LABELS = {"forward_model": "forward", "inverse_model": "inverse", "imitation": "imitation"}
 
-# Table 4 of the paper: median, Q1, Q3 (MSE%) over 10 trainings
-PAPER: dict[str, dict[str, tuple[float, float, float]]] = {
-    "mvae": {"forward_model": (1.13, 0.96, 1.22), "inverse_model": (2.31, 2.28, 2.34), "imitation": (1.52, 1.45, 1.67)},
-    "vae": {"forward_model": (19.37, 12.48, 35.39), "inverse_model": (22.65, 12.47, 49.08), "imitation": (8.43, 6.86, 9.16)},
-    "vae_aug": {"forward_model": (1.75, 1.63, 1.82), "inverse_model": (3.31, 3.24, 3.73), "imitation": (1.76, 1.72, 1.81)},
-    "droniou": {"forward_model": (2.36, 2.07, 2.61), "inverse_model": (5.72, 5.66, 5.77), "imitation": (3.56, 3.22, 3.71)},
-    "droniou_aug": {"forward_model": (1.09, 1.06, 1.12), "inverse_model": (3.03, 2.91, 3.06), "imitation": (1.45, 1.43, 1.47)},
-    "ffnets": {"forward_model": (0.51, 0.49, 0.53), "inverse_model": (0.24, 0.23, 0.26), "imitation": (3.39, 3.04, 3.64)},
-}
-PAPER_NAMES = {
-    "mvae": "MVAE (the paper's model)", "vae": "vanilla VAE", "vae_aug": "vanilla VAE + augmentation",
-    "droniou": "Droniou et al. 2015", "droniou_aug": "Droniou et al. 2015 + augmentation",
-    "ffnets": "independent forward and inverse models",
-}
+# Table 4 of the paper: median, Q1, Q3 (MSE%) over 10 trainings, and the methods its rows name
+PAPER = paper.TABLE4
+PAPER_NAMES = paper.TABLE4_NAMES
 
 
 def add_arguments(parser) -> None:

@@ -15,12 +15,13 @@ import numpy as np
 from pipeline import params as P
 from pipeline.dataset import tables
 from pipeline import layout
+from pipeline.paper import TABLE3_UNITS as U
 from pipeline.dataset.normalisation import Normalisation, physical_errors
 from pipeline.errors import DataError
 from pipeline.evaluation import self_prediction
-from pipeline.evaluation.metrics import SCORES, predict_cases, score_all, summarise
+from pipeline.metrics import SCORES, predict_cases, score_all, summarise
 from pipeline.io import write_json, write_text
-from pipeline.models import load_checkpoint
+from pipeline.models import check_model_params, load_checkpoint
 from pipeline.training.loop import predictor
 
 log = logging.getLogger(__name__)
@@ -101,8 +102,8 @@ def markdown(result: dict) -> str:
             lines.append(f"| {s.label} | {s.case} | {', '.join(s.on)} | {fmt(block['summary'][name])} | {s.paper:.2f} |")
         if "physical" in block:
             lines += ["", "**In physical units** (mean absolute error; RMSE in brackets; median over seeds). "
-                      "The paper: joints 1.29 / 2.24 deg, vision 1.85 px, motor 2.16 / 2.89 deg/s "
-                      "(complete / vision only).", "",
+                      f"The paper: joints {U['q'][0][1]} / {U['q'][1][1]} deg, vision {U['v'][0][1]} px, "
+                      f"motor {U['u'][0][1]} / {U['u'][1][1]} deg/s (complete / vision only).", "",
                       "| modality | unit | complete | vision only |", "|---|---|---|---|"]
             ph = block["physical"]
             for m in PHYSICAL:
@@ -284,7 +285,7 @@ def headline(result: dict) -> dict:
 
 
 def run(args) -> int:
-    prm = P.load(args.params)
+    prm = P.load(args.params, check_model_params)
     norm = Normalisation.load(args.normalisation) if args.normalisation else None
     if args.splits:
         result = split_result(args, prm, norm)

@@ -25,13 +25,13 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline import layout, params as P
+from pipeline import layout, paper, params as P
 from pipeline.dataset import frames as F, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError
-from pipeline.evaluation.metrics import mse_percent
+from pipeline.metrics import mse_percent
 from pipeline.io import write_json
-from pipeline.models import load_checkpoint
+from pipeline.models import check_model_params, load_checkpoint
 from pipeline.perception.observed import read_observed
 
 log = logging.getLogger(__name__)
@@ -40,8 +40,7 @@ V_T = layout.BLOCKS["v_t"]
 V_PREV = layout.BLOCKS["v_prev"]
 V_NAMES = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
 EYES = {"L": [V_NAMES.index("x_L"), V_NAMES.index("y_L")], "R": [V_NAMES.index("x_R"), V_NAMES.index("y_R")]}
-PAPER = {"self": {"one_step": 0.21, "multi_step_50": 0.42},
-         "others": {"piano_human": 0.64, "free_motion": 0.69}}
+PAPER = paper.PREDICTION  # Table 3's prediction rows
 
 
 # references that use no model, from what the model sees at the start (v_k, v_{k-1}): where the
@@ -279,7 +278,7 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
 
 
 def run(args) -> int:
-    prm = P.load(args.params)
+    prm = P.load(args.params, check_model_params)
     cfg = config_from(prm)
     torch.manual_seed(0)
     log.info("predict params: %s; model %s", cfg, args.model)

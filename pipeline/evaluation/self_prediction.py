@@ -15,7 +15,7 @@ import numpy as np
 from pipeline import layout
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.evaluation import predict
-from pipeline.evaluation.metrics import summarise
+from pipeline.metrics import summarise
 from pipeline.models import load_checkpoint
 
 # the [-1, 1] scale as it is: the pixel figures of `predict` become figures on that scale

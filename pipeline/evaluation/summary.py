@@ -21,21 +21,11 @@ from pathlib import Path
 
 from pipeline.errors import DataError
 from pipeline.io import field, read_json, write_json, write_text
+from pipeline.paper import TABLE3 as PAPER  # the paper's Table 3: (MSE%, the unit figure it gives)
 
 log = logging.getLogger(__name__)
 
 MODALITY_NAMES = {"q": "Joint pos.", "v": "Vision", "p": "Touch", "s": "Sound", "u": "Motor c."}
-# the paper's Table 3: (MSE%, the unit figure it gives)
-PAPER = {
-    "reconstruction_complete": {"q": (0.46, "≈ 1.29 deg"), "v": (0.05, "≈ 1.85 px"), "p": (2.35, ""),
-                                "s": (3.35, ""), "u": (1.29, "≈ 2.16 deg/s")},
-    "reconstruction_partial": {"q": (1.39, "≈ 2.24 deg"), "v": (0.05, "≈ 1.85 px"), "p": (9.42, ""),
-                               "s": (3.95, ""), "u": (2.32, "≈ 2.89 deg/s")},
-    "prediction_self": {"one_step": (0.21, "< 4 px"), "multi_step_50": (0.42, "< 5 px after 50 steps")},
-    "prediction_others": {"piano_human": (0.64, "≈ 6 px"), "free_motion": (0.69, "≈ 6 px")},
-    "imitation": {"babbling": (0.48, "≈ 5 px"), "piano_human": (0.13, "≈ 3 px"),
-                  "babbling_cartesian": (1.07, "")},
-}
 
 
 # the babbling.json statistics that must be in tolerance for a row's MSE% to be on the paper's scale

@@ -13,6 +13,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pipeline.paper import TABLE3 as T3
 from pipeline.report import inputs as I
 
 
@@ -159,8 +160,6 @@ PREDICTION_BASELINES = ("hold", "constant_velocity")
 def prediction_rows(m: dict, path) -> list[dict]:
     """Every scored prediction row of prediction.json: source, horizon, the model's entry, the
     baselines' entries, and the paper's number where the paper gives one."""
-    from pipeline.evaluation.summary import PAPER as T3
-
     paper = m.get("paper", {})
     own = I.get(m, path, "self")
     multi = own.get("multi_step", {})
@@ -244,7 +243,6 @@ def swing_table(multi, cycles) -> list[str]:
 def imitation_table(m: dict, path, babbling: dict | None = None) -> list[str]:
     """Every controller present in imitation.json, each scored against the tracked hand (what
     the robot sees) and against ground truth (the hand mesh centre projected)."""
-    from pipeline.evaluation.summary import PAPER as T3
     from pipeline.report import verdicts as VD
 
     vision = VD.checks(babbling, ("v",))

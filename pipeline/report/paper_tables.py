@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pipeline.evaluation.metrics import SCORES
+from pipeline.metrics import SCORES
+from pipeline.paper import TABLE3 as T3, TABLE4_NAMES as PAPER_NAMES
 from pipeline.report import inputs as I, verdicts as VD
 from pipeline.report.page import f2
 
@@ -44,8 +45,6 @@ def paper_stat(score) -> str:
 
 
 def _paper_units(name: str) -> str:
-    from pipeline.evaluation.summary import PAPER as T3
-
     tag, _, m = name.partition(".")
     return T3.get(tag, {}).get(m, (None, ""))[1] or "-"
 
@@ -130,7 +129,7 @@ def comparison_table(cmp_: dict, path, params_dir=None, main_params: dict | None
     """Table 4's comparison from compare's JSON: every row with its seeds and budget, no winner
     marked, quartiles from five seeds or more; the paper's median [Q1; Q3] beside. On the real
     data (``real``), each cell's verdict against the paper's same row."""
-    from pipeline.evaluation.compare import CASE_LABELS, CASES, PAPER_NAMES
+    from pipeline.evaluation.compare import CASE_LABELS, CASES
 
     main_params = main_params or {}
     cols = " | ".join(f"{CASE_LABELS[c]}: ours | {CASE_LABELS[c]}: paper" for c in CASES)

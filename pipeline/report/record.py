@@ -54,9 +54,9 @@ def run(args) -> int:
     if args.kind == "reconstruction":
         from pipeline.dataset import tables
         from pipeline.dataset.normalisation import Normalisation
-        from pipeline.models import load_checkpoint
+        from pipeline.models import check_model_params, load_checkpoint
 
-        prm = P.load(args.params)
+        prm = P.load(args.params, check_model_params)
         rows, samples, _ = tables.read_complete(args.test)
         model, _ = load_checkpoint(args.model)
         masks = {c: prm.case_masks[c] for c in cfg.reconstruction_cases}

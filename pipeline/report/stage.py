@@ -18,6 +18,7 @@ import numpy as np
 from pipeline import params as P
 from pipeline.errors import DataError
 from pipeline.io import write_text
+from pipeline.paper import TABLE3 as T3, TABLE3_UNITS as U
 from pipeline.report import figures as FIG, inputs as I, page as PG, sources as SRC
 from pipeline.report.config import from_params
 
@@ -92,7 +93,6 @@ def scale_lines(norm, babbling, babbling_path) -> list[str]:
     """Our data's ranges (normalisation.json) beside the ranges the paper's figures imply, and
     what babbling.json says of the scale: why most simulated verdicts are withheld."""
     from pipeline import layout
-    from pipeline.evaluation.summary import PAPER as T3
 
     rng = norm.hi - norm.lo
     out = []
@@ -107,8 +107,9 @@ def scale_lines(norm, babbling, babbling_path) -> list[str]:
         out.append(f"| {sig} | {per} | {implied} |")
     lines = ["MSE% is relative to each channel's range (1 / range squared), so on a wider workspace the same "
              "MSE% is a larger error in degrees and pixels. Our ranges (from `normalisation.json`, max - min) beside "
-             "the ranges the paper's own figures imply (its Table 2 text: 0.46 % ~ 1.29 deg, 0.05 % ~ 1.85 px, "
-             "1.29 % ~ 2.16 deg/s):", "", "| signal | ours, per channel | the paper's, implied |", "|---|---|---|",
+             "the ranges the paper's own figures imply (its Table 2 text: "
+             f"{U['q'][0][0]} % ~ {U['q'][0][1]} deg, {U['v'][0][0]} % ~ {U['v'][0][1]} px, "
+             f"{U['u'][0][0]} % ~ {U['u'][0][1]} deg/s):", "", "| signal | ours, per channel | the paper's, implied |", "|---|---|---|",
              *out, ""]
     if babbling is None:
         lines.append(f"`{babbling_path}` (the babbling's statistics beside the robot's) is not written: no scale is "
@@ -252,11 +253,11 @@ def build(args, cfg) -> tuple[str, list[Path], dict]:
         page.missing(s, "Reconstruction figure", f"`{missing[0]}` does not exist")
     else:
         from pipeline.dataset import tables
-        from pipeline.models import load_checkpoint
+        from pipeline.models import check_model_params, load_checkpoint
         from pipeline.report.series import reconstruct_cases
         from pipeline.report.sources import sound_scale
 
-        prm = P.load(args.params)
+        prm = P.load(args.params, check_model_params)
         rows, samples, _ = tables.read_complete(args.test)
         model, _ = load_checkpoint(args.model)
         preds = reconstruct_cases(model, rows, {c: prm.case_masks[c] for c in cfg.reconstruction_cases}, norm)

@@ -18,8 +18,8 @@ import numpy as np
 from pipeline import params as P, workers
 from pipeline.dataset import tables
 from pipeline.errors import DataError
-from pipeline.evaluation.metrics import score_all
-from pipeline.models import build_model, save_checkpoint
+from pipeline.metrics import score_all
+from pipeline.models import build_model, check_model_params, save_checkpoint
 from pipeline.training.loop import fit, predictor
 
 log = logging.getLogger(__name__)
@@ -57,7 +57,7 @@ def _init_worker(counter) -> None:
 def train_one(seed: int, params_path: str, train_path: str, test_path: str, out: str, live_dir: str) -> dict:
     from dvclive import Live
 
-    prm = P.load(params_path)
+    prm = P.load(params_path, check_model_params)
     inputs, targets, names, _ = tables.read_augmented(train_path)
     keep = np.isin(names, prm.train_cases)  # a table of more cases serves a model trained on fewer
     if not keep.any():
@@ -94,7 +94,7 @@ def train_one(seed: int, params_path: str, train_path: str, test_path: str, out:
 def run(args) -> int:
     from tqdm import tqdm
 
-    prm = P.load(args.params)
+    prm = P.load(args.params, check_model_params)
     log.info("params %s: model %s, train %s, cases %s", prm.source, prm.model, prm.raw.get("train"), prm.train_cases)
     if args.splits:
         todo = []

@@ -27,11 +27,12 @@ stages:
       - ../../pipeline/models
       - ../../pipeline/training
       - ../../pipeline/dataset
-      - ../../pipeline/evaluation/metrics.py
+      - ../../pipeline/metrics.py
       - ../../pipeline/layout.py
       - ../../pipeline/params.py
       - ../../pipeline/io.py
       - ../../pipeline/errors.py
+      - ../../pipeline/paper.py
     params:
       - data.validation
       - model
@@ -60,6 +61,8 @@ stages:
       - ../../pipeline/params.py
       - ../../pipeline/io.py
       - ../../pipeline/errors.py
+      - ../../pipeline/metrics.py
+      - ../../pipeline/paper.py
     params:
       - evaluate
       - cases

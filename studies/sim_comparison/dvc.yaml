@@ -112,11 +112,12 @@ stages:
         - ../../pipeline/models
         - ../../pipeline/training
         - ../../pipeline/dataset/tables.py
-        - ../../pipeline/evaluation/metrics.py
+        - ../../pipeline/metrics.py
         - ../../pipeline/layout.py
         - ../../pipeline/params.py
         - ../../pipeline/io.py
         - ../../pipeline/errors.py
+        - ../../pipeline/paper.py
       outs:
         - runs/${key}/models
         - runs/${key}/dvclive:
@@ -155,6 +156,8 @@ stages:
         - ../../pipeline/params.py
         - ../../pipeline/io.py
         - ../../pipeline/errors.py
+        - ../../pipeline/metrics.py
+        - ../../pipeline/paper.py
       metrics:
         - runs/${key}/reports/metrics.json:
             cache: false
@@ -185,10 +188,11 @@ stages:
       - runs/poe/reports/metrics.json
       - runs/mopoe/reports/metrics.json
       - ../../pipeline/evaluation/compare.py
-      - ../../pipeline/evaluation/metrics.py
+      - ../../pipeline/metrics.py
       - ../../pipeline/layout.py
       - ../../pipeline/io.py
       - ../../pipeline/errors.py
+      - ../../pipeline/paper.py
     metrics:
       - reports/comparison.json:
           cache: false

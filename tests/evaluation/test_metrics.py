@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from pipeline import layout
-from pipeline.evaluation.metrics import SCORES, mse_percent, score_all, summarise
+from pipeline.metrics import SCORES, mse_percent, score_all, summarise
 from tests.conftest import paper_cases
 
 

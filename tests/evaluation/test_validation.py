@@ -10,7 +10,7 @@ import torch
 from pipeline import layout
 from pipeline.dataset import tables
 from pipeline.evaluation import evaluate, self_prediction
-from pipeline.evaluation.metrics import SCORES
+from pipeline.metrics import SCORES
 from pipeline.models import build_model, save_checkpoint
 from pipeline import params as P
 from tests.conftest import STUDY_PARAMS, synthetic_rows

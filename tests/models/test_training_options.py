@@ -10,6 +10,7 @@ import yaml
 
 from pipeline import params as P
 from pipeline.errors import ParamError
+from pipeline.models import check_model_params
 from pipeline.models.base import ModelOutput
 from pipeline.training.loop import drop_inputs, fit
 from tests.conftest import STUDY_PARAMS
@@ -78,7 +79,7 @@ def test_a_wrong_dropout_is_named(tmp_path, value):
 
 @pytest.mark.parametrize("path", sorted(p for p in COMPARISON.glob("*.yaml") if p.name != "dvc.yaml"), ids=lambda p: p.stem)
 def test_the_comparison_params_load(path):
-    prm = P.load(path)
+    prm = P.load(path, check_model_params)
     assert list(prm.cases) == ["complete", "previous_only", "imitation", "vision_only"]
     assert len(prm.train.seeds) == 10 and prm.train.jobs == 2
     complete_only = prm.train_cases == ["complete"]

@@ -43,7 +43,7 @@ def study_metrics(validation: bool = False, seeds: int = 10) -> dict:
     """The real-data study's metrics.json in its contract's shape: ten seeds per cell."""
     import numpy as np
 
-    from pipeline.evaluation.metrics import SCORES, summarise
+    from pipeline.metrics import SCORES, summarise
 
     rng = np.random.default_rng(5)
 

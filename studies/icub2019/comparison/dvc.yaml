@@ -21,11 +21,12 @@ stages:
         - ../../../pipeline/models
         - ../../../pipeline/training
         - ../../../pipeline/dataset
-        - ../../../pipeline/evaluation/metrics.py
+        - ../../../pipeline/metrics.py
         - ../../../pipeline/layout.py
         - ../../../pipeline/params.py
         - ../../../pipeline/io.py
         - ../../../pipeline/errors.py
+        - ../../../pipeline/paper.py
       params:
         - ${item}.yaml:
             - model
@@ -58,6 +59,8 @@ stages:
         - ../../../pipeline/params.py
         - ../../../pipeline/io.py
         - ../../../pipeline/errors.py
+        - ../../../pipeline/metrics.py
+        - ../../../pipeline/paper.py
       params:
         - ${item}.yaml:
             - evaluate
@@ -100,6 +103,8 @@ stages:
       - ../../../pipeline/params.py
       - ../../../pipeline/io.py
       - ../../../pipeline/errors.py
+      - ../../../pipeline/metrics.py
+      - ../../../pipeline/paper.py
     metrics:
       - ../reports/comparison.json:
           cache: false

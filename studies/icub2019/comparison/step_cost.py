@@ -30,8 +30,8 @@ sys.path.insert(0, str(HERE.parents[2]))
 
 from pipeline import params as P  # noqa: E402
 from pipeline.dataset import tables  # noqa: E402
-from pipeline.evaluation.metrics import score_all  # noqa: E402
-from pipeline.models import build_model  # noqa: E402
+from pipeline.metrics import score_all  # noqa: E402
+from pipeline.models import build_model, check_model_params  # noqa: E402
 from pipeline.training.loop import fit, predictor  # noqa: E402
 
 MODELS = ("mvae", "vae", "vae_aug", "droniou", "droniou_aug", "ffnets", "ffnets_mean", "poe", "mopoe")
@@ -76,7 +76,7 @@ def main() -> int:
     print("|---|---|---|---|---|---|---|---|---|")
     for name in args.models:
         params_path, data = paths(name)
-        prm = P.load(params_path)
+        prm = P.load(params_path, check_model_params)
         inputs, targets, _, _ = tables.read_augmented(data / "train.parquet")
         test, _, _ = tables.read_complete(data / "test.parquet")
         score = fastest_score(prm, test)

@@ -1,4 +1,4 @@
-"""The paper's error unit and its 13 scores.
+"""The paper's error unit and its 13 scores: what training logs and evaluation reports.
 
 MSE% = mean((prediction - truth)^2) / 4 * 100 on the [-1, 1] scale (4 is the squared range).
 Per modality it is taken over all of the modality's columns (t and t-1).
@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline import layout
+from pipeline import layout, paper
 
 PAPER_CASES = ("complete", "previous_only", "imitation", "vision_only")
 
@@ -25,23 +25,22 @@ class Score:
     paper_q: tuple[float, float] | None = None  # the paper's first and third quartiles, MSE%
 
 
-def _table2(case: str, tag: str, paper: dict[str, tuple[float, float, float]]) -> list[Score]:
-    return [Score(f"{tag}.{m}", case, (m,), paper[m][0], f"{m} ({tag})", paper[m][1:]) for m in layout.MODALITIES]
+def _table2(case: str, tag: str, table: dict[str, tuple[float, float, float]]) -> list[Score]:
+    return [Score(f"{tag}.{m}", case, (m,), table[m][0], f"{m} ({tag})", table[m][1:]) for m in layout.MODALITIES]
 
 
 # Table 2 (complete and vision-only input) and the three cases of Table 4 (the MVAE's row):
-# median, Q1, Q3 over the paper's 10 trainings
+# median, Q1, Q3 over the paper's 10 trainings (pipeline.paper)
 SCORES: tuple[Score, ...] = tuple(
-    _table2("complete", "reconstruction_complete", {"q": (0.46, 0.45, 0.48), "v": (0.05, 0.04, 0.07),
-                                                    "p": (2.35, 1.74, 3.66), "s": (3.35, 0.70, 4.18),
-                                                    "u": (1.29, 0.67, 1.60)})
-    + _table2("vision_only", "reconstruction_partial", {"q": (1.39, 1.37, 1.44), "v": (0.05, 0.03, 0.06),
-                                                        "p": (9.42, 9.07, 10.44), "s": (3.95, 3.35, 4.18),
-                                                        "u": (2.32, 2.29, 2.37)})
+    _table2("complete", "reconstruction_complete", paper.TABLE2["complete"])
+    + _table2("vision_only", "reconstruction_partial", paper.TABLE2["vision_only"])
     + [
-        Score("forward_model", "previous_only", ("q_t", "v_t", "p_t", "s_t"), 1.13, "forward model", (0.96, 1.22)),
-        Score("inverse_model", "vision_only", ("u_t",), 2.31, "inverse model", (2.28, 2.34)),
-        Score("imitation", "imitation", ("q_t", "v_t", "p_t", "s_t"), 1.52, "imitation", (1.45, 1.67)),
+        Score(name, case, on, paper.TABLE4["mvae"][name][0], label, paper.TABLE4["mvae"][name][1:])
+        for name, case, on, label in (
+            ("forward_model", "previous_only", ("q_t", "v_t", "p_t", "s_t"), "forward model"),
+            ("inverse_model", "vision_only", ("u_t",), "inverse model"),
+            ("imitation", "imitation", ("q_t", "v_t", "p_t", "s_t"), "imitation"),
+        )
     ]
 )
 
