@@ -19,7 +19,7 @@ import yaml
 
 from pipeline import errors, io, layout, workers
 from pipeline.cli import main
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.prepare import augment
 from pipeline.errors import DataError, DivergedError, OutputError, ParamError, PipelineError, WorkerError
@@ -184,12 +184,13 @@ def test_a_text_column_is_named_in_every_table(tmp_path, capsys):
                    "--output", tmp_path / "out.npz")
     assert rc == 2 and "column 'v_t.x_L' holds text values" in err
     # the frames table, by its features schema
-    df = F.to_frame({name: np.zeros((3, max(len(names), 1))) for name, (_, names, _, _) in F.FEATURES.items()})
+    df = frames_table.to_frame({name: np.zeros((3, max(len(names), 1)))
+                                for name, (_, names, _, _) in frames_table.FEATURES.items()})
     df["lost.L"] = ["yes", "no", "yes"]
     frames = tmp_path / "frames.parquet"
     tables.write_table(frames, df, {})
     with pytest.raises(DataError, match="column 'lost.L' holds text values, expected true/false values"):
-        F.read(frames)
+        frames_table.read(frames)
 
 
 def test_an_empty_training_table_is_named(tmp_path, capsys):

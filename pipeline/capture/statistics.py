@@ -244,13 +244,13 @@ V_KEYS = ("autocorrelation_lag1.v", "range.v", "hold_mse_percent.v", "constant_v
 def read_tracked(path, samples: int) -> np.ndarray:
     """v as tracked (px, N x 4 in VISION order, NaN where lost) from a frames table, row k =
     sample k of the recording."""
-    from pipeline.dataset import frames as F
+    from pipeline.dataset import frames as frames_table
 
-    df, _ = F.read(path)
+    df, _ = frames_table.read(path)
     if len(df) != samples or not np.array_equal(df["sample"].to_numpy(), np.arange(samples)):
         raise DataError(path, f"expected the {samples} samples of the recording, one row each, in order; "
                         f"got {len(df)} rows", column="sample")
-    return df[F.columns("v")].to_numpy(dtype=np.float64)
+    return df[frames_table.columns("v")].to_numpy(dtype=np.float64)
 
 
 def report(series: dict, source: str, tracked=None, tracked_source: str = "") -> dict:

@@ -27,7 +27,7 @@ from pipeline.control.config import COMMANDS, from_params
 from pipeline.control.loop import ModelController, check_case, run_target
 from pipeline.control.plant import Plant
 from pipeline.capture.record import scene_config
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.tables import read_complete, write_table
 from pipeline.errors import ParamError
@@ -112,7 +112,7 @@ def run(args) -> int:
     norm = Normalisation.load(args.normalisation)
     model, payload = load_checkpoint(args.model)
     net = frozen(model)
-    frames, frames_meta = F.read(args.frames)
+    frames, frames_meta = frames_table.read(args.frames)
     _, test_samples, _ = read_complete(args.test)
     test_samples = np.asarray(test_samples, np.int64)
     sample = frames["sample"].to_numpy(np.int64)
@@ -132,7 +132,7 @@ def run(args) -> int:
     log.info("arm reach from the shoulder %.3f m (+ margin %.3f m)", kin.reach, cfg.reach_margin)
     # the calibrated baseline's point: from the training frames' encoders and tracked v (no ground truth)
     pool = frames[train_mask & ~frames[["edge.L", "edge.R"]].to_numpy(bool).any(1)]
-    calib = calibrate(kin, plant.eyes, pool[F.columns("q")].to_numpy(float), pool[T.V].to_numpy(float))
+    calib = calibrate(kin, plant.eyes, pool[frames_table.columns("q")].to_numpy(float), pool[T.V].to_numpy(float))
     kin.locals["calibrated"] = calib["offset_m"]
     log.info("calibrated hand point (r_hand frame) %s m from %d training frames (residual median %.1f mm, p95 %.1f mm); "
              "end effector %s, hand centre %s", np.round(calib["offset_m"], 4), calib["frames"],

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.dataset.tables import read_table
 from pipeline.errors import DataError
 from pipeline.layout import JOINTS
@@ -25,8 +25,8 @@ from pipeline.simulation.robot import START_DEG
 
 log = logging.getLogger(__name__)
 
-V = F.columns("v")
-V_TRUE = F.columns("v_true")
+V = frames_table.columns("v")
+V_TRUE = frames_table.columns("v_true")
 OBSERVED_COLUMNS = ["sample", "time", *V, *V_TRUE, "lost.L", "lost.R", "in_view.L", "in_view.R", "s.sound"]
 
 
@@ -76,7 +76,7 @@ def babbling(frames, test_samples, steps: int, count: int, seed: int, path="test
         rows = frames.iloc[[by_sample[int(s)] for s in samples]]
         v = rows[V].to_numpy(float)
         out.append(Target(f"babbling_{i}", "babbling", samples, rows["time"].to_numpy(float), v,
-                          rows[F.columns("q")].to_numpy(float)[0], f"babbled q at sample {int(samples[0])}"))
+                          rows[frames_table.columns("q")].to_numpy(float)[0], f"babbled q at sample {int(samples[0])}"))
     return out
 
 
@@ -123,7 +123,7 @@ def observed(path, name: str, frames, train_mask, sample_rate: float, start: str
         ok = np.isfinite(fv).all(1)
         i = int(np.argmin(np.linalg.norm(fv[ok] - v[0], axis=1)))
         row = pool[ok].iloc[i]
-        q0 = row[F.columns("q")].to_numpy(float)
+        q0 = row[frames_table.columns("q")].to_numpy(float)
         how = f"q of training frame {int(row['sample'])}, tracked v nearest the target's first tracked v (row {first})"
     else:
         q0 = np.array([START_DEG[j] for j in JOINTS], float)

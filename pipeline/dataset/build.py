@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import layout, params as P
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.prepare import augment
 from pipeline.errors import DataError
@@ -65,18 +65,19 @@ def add_arguments(parser) -> None:
 
 def signals(df, highest_note: int, path="frames.parquet") -> dict[str, np.ndarray]:
     """Per-sample signals in the layout's physical units (N x width each)."""
-    s = df[F.columns("s")].to_numpy(dtype=np.float64)
+    s = df[frames_table.columns("s")].to_numpy(dtype=np.float64)
     if (s > highest_note).any():
         r = int(np.argmax((s > highest_note).any(1)))
         raise DataError(path, f"note {int(s[r, 0])} is above dataset.highest_note ({highest_note})",
                         row=r, column="s.sound")
-    p = df[F.columns("p")].to_numpy(dtype=np.float64)
+    p = df[frames_table.columns("p")].to_numpy(dtype=np.float64)
     if not np.isin(p, (0, 1)).all():
         r = int(np.argmax(~np.isin(p, (0, 1)).all(1)))
         raise DataError(path, "touch must be 0 or 1", row=r, column="p.touch")
-    return {"q": df[F.columns("q")].to_numpy(np.float64), "v": df[F.columns("v")].to_numpy(np.float64),
+    return {"q": df[frames_table.columns("q")].to_numpy(np.float64),
+            "v": df[frames_table.columns("v")].to_numpy(np.float64),
             "p": 2.0 * p - 1.0, "s": np.where(s < 0, -1.0, s / highest_note),
-            "u": df[F.columns("u")].to_numpy(np.float64)}
+            "u": df[frames_table.columns("u")].to_numpy(np.float64)}
 
 
 def pair_index(sample: np.ndarray, time_s: np.ndarray, bad: np.ndarray, fps: float) -> tuple[np.ndarray, dict]:
@@ -138,11 +139,11 @@ def run(args) -> int:
     prm = P.load(args.params)
     cfg = config_from(prm)
     log.info("dataset params: %s", cfg)
-    df, info = F.read(args.frames)
+    df, info = frames_table.read(args.frames)
     fps = float(info.get("fps") or 4.0)
     sig = signals(df, cfg.highest_note, args.frames)
-    lost = df[F.columns("lost")].to_numpy(bool).any(1)
-    bad = lost | (df[F.columns("edge")].to_numpy(bool).any(1) if cfg.drop_edge else False)
+    lost = df[frames_table.columns("lost")].to_numpy(bool).any(1)
+    bad = lost | (df[frames_table.columns("edge")].to_numpy(bool).any(1) if cfg.drop_edge else False)
     sample = df["sample"].to_numpy(np.int64)
     if (np.diff(sample) <= 0).any():
         r = int(np.argmax(np.diff(sample) <= 0)) + 1

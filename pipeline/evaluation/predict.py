@@ -26,7 +26,7 @@ import pandas as pd
 import torch
 
 from pipeline import layout, paper, params as P
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError
 from pipeline.metrics import mse_percent
@@ -124,7 +124,7 @@ def observed_sequence(name: str, df: pd.DataFrame, norm: Normalisation, mask: np
     if (np.diff(samples) <= 0).any():
         r = int(np.argmax(np.diff(samples) <= 0)) + 1
         raise DataError(path, "samples are not in increasing order", row=r, column="sample")
-    px = df[F.columns("v")].to_numpy(np.float64)
+    px = df[frames_table.columns("v")].to_numpy(np.float64)
     lo, hi = norm.lo[V_T.slice], norm.hi[V_T.slice]
     v = 2.0 * (px - lo) / (hi - lo) - 1.0
     seen = np.isfinite(v).all(1)
@@ -311,7 +311,7 @@ def run(args) -> int:
         metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale)
         if seq.name == "self":
             if args.frames:
-                fr, _ = F.read(args.frames)
+                fr, _ = frames_table.read(args.frames)
                 metrics["within_swing"] = within_swing(multi, fr.set_index("sample")["cycle"], norm)
             result["self"] = metrics
         else:

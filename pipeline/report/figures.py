@@ -272,7 +272,7 @@ def others(path, one: pd.DataFrame, sources, window: int = 160, dpi: int = 110) 
 def babbling(path, frames: pd.DataFrame, window, dpi: int = 110) -> Path:
     """The paper's figure of the self-exploration data: q, v, u, p and s against time over
     babbling samples [start, stop) (lines break where the hand is lost)."""
-    from pipeline.dataset import frames as F
+    from pipeline.dataset import frames as frames_table
 
     start, stop = window
     d = frames[(frames["sample"] >= start) & (frames["sample"] < stop)].sort_values("sample")
@@ -281,7 +281,7 @@ def babbling(path, frames: pd.DataFrame, window, dpi: int = 110) -> Path:
               ("p", "touch p (0 / 1)"), ("s", "sound s (MIDI note; blank: silent)")]
     fig, axes = plt.subplots(len(panels), 1, figsize=(11, 1.9 * len(panels)), sharex=True)
     for ax, (f, label) in zip(axes, panels):
-        for col in F.columns(f):
+        for col in frames_table.columns(f):
             y = d[col].to_numpy(float)
             if f == "s":
                 y = np.where(y >= 0, y, np.nan)

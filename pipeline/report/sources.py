@@ -13,9 +13,10 @@ from pipeline.report import inputs as I
 
 def babbling_frames(path) -> pd.DataFrame:
     """The babbling's frames table (sample, cycle, q, v, u, p, s in physical units)."""
-    from pipeline.dataset import frames as F
+    from pipeline.dataset import frames as frames_table
 
-    return I._read(path, ["sample", "cycle", *[c for f in ("q", "v", "u", "p", "s") for c in F.columns(f)]], "frames")
+    columns = [c for f in ("q", "v", "u", "p", "s") for c in frames_table.columns(f)]
+    return I._read(path, ["sample", "cycle", *columns], "frames")
 
 
 def sound_scale(normalisation_path) -> float | None:

@@ -14,7 +14,7 @@ import yaml
 from pipeline import layout
 from pipeline.cli import main
 from pipeline.control import targets as T
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.models import save_checkpoint
 from tests.control.conftest import BABBLE_SAMPLES, ROOT
 from tests.control.test_scoring_targets import observed_table
@@ -28,7 +28,7 @@ def inputs(tmp_path_factory, babbled, small_model):
     d = tmp_path_factory.mktemp("imitate")
     n = BABBLE_SAMPLES
     v = babbled["v"]
-    frames = F.to_frame({"sample": np.arange(n), "time": np.arange(n) / 4.0, "cycle": np.zeros(n),
+    frames = frames_table.to_frame({"sample": np.arange(n), "time": np.arange(n) / 4.0, "cycle": np.zeros(n),
                          "phase": np.zeros(n), "q": babbled["q"], "v": v, "v_true": v, "v_features": v,
                          "lost": ~np.isfinite(v[:, ::2]), "edge": np.zeros((n, 2), bool),
                          "in_view": np.ones((n, 2), bool), "hand_pixels": np.full((n, 2), 100),

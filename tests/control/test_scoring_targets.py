@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from pipeline.control import scoring, targets as T
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.dataset.tables import write_table
 from pipeline.errors import DataError
 from pipeline.layout import JOINTS
@@ -79,8 +79,8 @@ def observed_table(path, v, notes, fps=4.0):
     for name, values in (("v", v), ("v_true", v), ("v_features", v), ("lost", lost_eye),
                          ("edge", np.zeros((n, 2), bool)), ("in_view", np.ones((n, 2), bool)),
                          ("hand_pixels", np.full((n, 2), 100)), ("s", np.full((n, 1), -1))):
-        for c, col in zip(F.columns(name), np.asarray(values).T):
-            df[c] = col.astype(F.FEATURES[name][0])
+        for c, col in zip(frames_table.columns(name), np.asarray(values).T):
+            df[c] = col.astype(frames_table.FEATURES[name][0])
     write_table(path, df, {"kind": "observed", "agent": "piano_human", "fps": fps, "notes": notes})
     return path
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from pipeline import layout
-from pipeline.dataset import build, frames as F, tables
+from pipeline.dataset import build, frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError, ParamError
 from tests.conftest import ROOT
@@ -33,12 +33,12 @@ def synthetic_frames(n=400, lost=(), gap_after=None, seed=0):
               "v_true": np.nan_to_num(v), "v_features": v, "lost": lost_lr, "edge": np.zeros((n, 2), bool),
               "in_view": np.ones((n, 2), bool), "hand_pixels": np.full((n, 2), 2000), "p": touch,
               "touch_mean": touch * 0.05, "s": sound, "u": rng.uniform(-20, 20, (n, 4))}
-    return F.to_frame(values)
+    return frames_table.to_frame(values)
 
 
 def write_frames(tmp_path, df, name="frames.parquet"):
     path = tmp_path / name
-    F.write(path, tmp_path / "meta", df, F.info(len(df), 4.0, keyboard_notes=[60, 64, 72, 76]))
+    frames_table.write(path, tmp_path / "meta", df, frames_table.info(len(df), 4.0, keyboard_notes=[60, 64, 72, 76]))
     return path
 
 
@@ -58,7 +58,7 @@ def run_stage(tmp_path, frames_path, **dataset):
 
 def test_pairs_skip_gaps_and_lost_frames():
     df = synthetic_frames(50, lost=(10,), gap_after=30)
-    bad = df[F.columns("lost")].to_numpy(bool).any(1)
+    bad = df[frames_table.columns("lost")].to_numpy(bool).any(1)
     k, why = build.pair_index(df["sample"].to_numpy(), df["time"].to_numpy(), bad, 4.0)
     assert 10 not in k and 11 not in k  # (9, 10) and (10, 11) hold the lost frame
     assert 31 not in k  # rows 30 and 31 are 11 samples apart
@@ -70,9 +70,9 @@ def test_pair_rows_hold_t_and_t_minus_1():
     sig = build.signals(df, 76)
     k = np.array([5, 6])
     y = build.pairs(sig, k)
-    assert np.allclose(y[0, layout.BLOCKS["q_t"].slice], df[F.columns("q")].to_numpy()[5])
-    assert np.allclose(y[0, layout.BLOCKS["q_prev"].slice], df[F.columns("q")].to_numpy()[4])
-    assert np.allclose(y[1, layout.BLOCKS["u_prev"].slice], df[F.columns("u")].to_numpy()[5])
+    assert np.allclose(y[0, layout.BLOCKS["q_t"].slice], df[frames_table.columns("q")].to_numpy()[5])
+    assert np.allclose(y[0, layout.BLOCKS["q_prev"].slice], df[frames_table.columns("q")].to_numpy()[4])
+    assert np.allclose(y[1, layout.BLOCKS["u_prev"].slice], df[frames_table.columns("u")].to_numpy()[5])
     assert set(np.unique(y[:, layout.BLOCKS["p_t"].slice])) <= {-1.0, 1.0}
     s = y[:, layout.BLOCKS["s_t"].slice]
     assert ((s == -1) | np.isin(np.round(s * 76), [60, 64, 72, 76])).all()

@@ -7,7 +7,7 @@ import torch
 
 from pipeline import layout
 from pipeline.cli import main
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError
 from pipeline.evaluation import predict as PR

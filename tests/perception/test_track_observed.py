@@ -12,7 +12,7 @@ import pytest
 
 from pipeline.capture import mcap_io, observe as ob
 from pipeline.cli import main
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.errors import DataError
 from pipeline.perception import observed as O, recording as R, track
 from pipeline.simulation import piano
@@ -74,7 +74,7 @@ def observed(tmp_path_factory):
 def test_observed_table_one_row_per_sample_in_the_frames_names(observed, agent):
     df, meta = O.read_observed(observed[agent]["frames"])
     expected = [c for f in ("sample", "time", "v", "v_true", "v_features", "lost", "edge", "in_view",
-                            "hand_pixels", "s") for c in F.columns(f)]
+                            "hand_pixels", "s") for c in frames_table.columns(f)]
     assert list(df.columns) == expected == O.COLUMNS
     assert str(df["sample"].dtype) == "int64" and str(df["s.sound"].dtype) == "int64"
     n = len(list(R.iter_images(observed[agent]["mcap"], "left")))
@@ -183,9 +183,10 @@ def test_babbling_frames_give_the_range_share_and_the_robot_model_stays_the_robo
         out[on] = json.loads(metrics.read_text()), O.read_observed(frames)[0]
     m, df = out[False]
     br = m["babbled_range"]
-    babbled, _ = F.read(bab)
-    v = df[F.columns("v")].to_numpy(float)
-    lo, hi = np.nanmin(babbled[F.columns("v")].to_numpy(float), 0), np.nanmax(babbled[F.columns("v")].to_numpy(float), 0)
+    babbled, _ = frames_table.read(bab)
+    v = df[frames_table.columns("v")].to_numpy(float)
+    babbled_v = babbled[frames_table.columns("v")].to_numpy(float)
+    lo, hi = np.nanmin(babbled_v, 0), np.nanmax(babbled_v, 0)
     ok = np.isfinite(v).all(1)
     assert br["share_outside"] == pytest.approx(((v[ok] < lo) | (v[ok] > hi)).any(1).mean())
     assert m["centre_model"]["applied"] is False and "robot_model_here" in m["centre_model"]

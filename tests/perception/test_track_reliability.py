@@ -14,7 +14,7 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from pipeline.cli import main
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from tests.test_reliability import _alive, _children
 
 
@@ -67,7 +67,7 @@ def test_a_workers_error_is_the_one_process_error_line(short_mcap, tmp_path, cap
 
 def test_a_short_frames_table_given_to_record_tracking_is_named(tracked, tmp_path, capsys):
     paths, _ = tracked
-    df, meta = F.read(paths["frames"])
+    df, meta = frames_table.read(paths["frames"])
     short = tmp_path / "short.parquet"
     tables.write_table(short, df.iloc[:5], meta)
     rc = main(["record", "tracking", "--mcap", str(paths["mcap"]), "--frames", str(short),

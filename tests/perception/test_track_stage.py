@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.errors import DataError, ParamError
 from pipeline.layout import JOINTS, VISION
 from pipeline.perception import config as C, recording as R
@@ -14,12 +14,13 @@ from pipeline.perception import config as C, recording as R
 def test_stage_writes_frames_meta_and_metrics(tracked):
     paths, rc = tracked
     assert rc == 0
-    df, meta = F.read(paths["frames"])
+    df, meta = frames_table.read(paths["frames"])
     assert len(df) == 40 and meta["total_frames"] == 40 and meta["fps"] == 4.0
-    assert [f"q.{j}" for j in JOINTS] == F.columns("q") and [f"v.{c}" for c in VISION] == F.columns("v")
+    assert [f"q.{j}" for j in JOINTS] == frames_table.columns("q")
+    assert [f"v.{c}" for c in VISION] == frames_table.columns("v")
     info = json.loads((paths["meta"] / "info.json").read_text())
     stats = json.loads((paths["meta"] / "stats.json").read_text())
-    assert set(info["features"]) == set(F.FEATURES) == set(stats)
+    assert set(info["features"]) == set(frames_table.FEATURES) == set(stats)
     assert info["features"]["q"]["unit"] == "deg" and info["features"]["v"]["shape"] == [4]
     assert stats["q"]["count"] == [40] * 4
     assert np.array_equal(df["sample"], np.arange(40))
@@ -28,7 +29,7 @@ def test_stage_writes_frames_meta_and_metrics(tracked):
 
 
 def test_lost_frames_have_no_position(tracked):
-    df, _ = F.read(tracked[0]["frames"])
+    df, _ = frames_table.read(tracked[0]["frames"])
     for side, (x, y) in (("L", ("v.x_L", "v.y_L")), ("R", ("v.x_R", "v.y_R"))):
         lost = df[f"lost.{side}"].to_numpy()
         assert np.isnan(df.loc[lost, x]).all() and np.isfinite(df.loc[~lost, x]).all()
@@ -61,10 +62,10 @@ def test_hand_centre_model_fitted_on_the_calibration_part_and_scored_on_the_rest
     m = json.loads(tracked_with_model["metrics"].read_text())
     assert m["centre_model"]["fitted"] is True and m["centre_model"]["held_out_samples"] == 10
     assert "held-out" in m["headline"]["scored_on"]
-    df, meta = F.read(tracked_with_model["frames"])
+    df, meta = frames_table.read(tracked_with_model["frames"])
     models = centre.from_frames_meta(meta, "centre")
     assert models is not None and centre.from_frames_meta(meta, "centroid") is None
-    blob, _ = F.read(tracked[0]["frames"])  # the same capture tracked without a model: the blob centroid
+    blob, _ = frames_table.read(tracked[0]["frames"])  # the same capture tracked without a model: the blob centroid
     moved = np.hypot(df["v.x_L"] - blob["v.x_L"], df["v.y_L"] - blob["v.y_L"])
     assert np.nanmedian(moved) > 0.5  # the estimate is not the centroid
     o = m["overall"]
@@ -75,7 +76,7 @@ def test_hand_centre_model_fitted_on_the_calibration_part_and_scored_on_the_rest
 
 def test_tracker_finds_every_visible_hand_pixel(tracked):
     """The renderer's own count of hand pixels (segmentation) against the tracker's."""
-    df, _ = F.read(tracked[0]["frames"])
+    df, _ = frames_table.read(tracked[0]["frames"])
     sig = R.read_signals(tracked[0]["mcap"])
     for eye in R.EYES:
         found = df[f"hand_pixels.{R.SIDE[eye]}"].to_numpy()
@@ -163,7 +164,7 @@ def test_frames_with_a_missing_column_name_it(tracked, tmp_path):
     bad = tmp_path / "frames.parquet"
     pq.write_table(t, bad)
     with pytest.raises(DataError, match="u.elbow") as e:
-        F.read(bad)
+        frames_table.read(bad)
     assert e.value.column == "u.elbow"
 
 
@@ -175,7 +176,7 @@ def test_tracked_point_is_the_visible_hand_centroid(tracked):
     from pipeline.simulation import cameras
     from pipeline.simulation.scene import View
 
-    df, _ = F.read(tracked[0]["frames"])
+    df, _ = frames_table.read(tracked[0]["frames"])
     keys = [m["depression_m"] for _, _, m in R._iter(tracked[0]["mcap"], ["/piano/keys"])]
     view = View(scene_config(from_dict({})))
     errs = []

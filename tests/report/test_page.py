@@ -26,12 +26,12 @@ def babbling_frames(first: int = 90, n: int = 30, cycle: int = 6):
     import numpy as np
     import pandas as pd
 
-    from pipeline.dataset import frames as F
+    from pipeline.dataset import frames as frames_table
 
     sample = np.arange(first, first + n)
     d = {"sample": sample, "cycle": sample // cycle}
     for f, (lo, hi) in {"q": (-30, 40), "v": (50, 250), "u": (-10, 10)}.items():
-        for i, c in enumerate(F.columns(f)):
+        for i, c in enumerate(frames_table.columns(f)):
             d[c] = lo + (hi - lo) * (0.5 + 0.4 * np.sin(sample / 3 + i))
     d["v.x_L"][5] = np.nan
     d["p.touch"] = (sample % 7 == 0).astype(np.int64)
