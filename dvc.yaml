@@ -8,6 +8,7 @@ stages:
       - pipeline/capture
       - pipeline/layout.py
       - pipeline/errors.py
+      - pipeline/params.py
     params:
       - babble
     outs:
@@ -44,7 +45,6 @@ stages:
       - pipeline/capture/mcap_io.py
       - pipeline/capture/render_worker.py
       - pipeline/simulation
-      - pipeline/models  # params.py validates the model section through the model registry
       - pipeline/layout.py
       - pipeline/params.py
       - pipeline/io.py
@@ -310,7 +310,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -346,7 +346,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -381,7 +381,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -415,7 +415,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py

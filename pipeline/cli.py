@@ -20,7 +20,7 @@ from pipeline.provenance import versions
 COMMANDS: dict[str, tuple[str, str]] = {
     "babble": ("pipeline.capture.babble", "motor babbling in PyBullet, recorded to MCAP"),
     "babbling-stats": ("pipeline.capture.statistics", "the babbling's statistics beside the real robot's (reports/metrics/babbling.json)"),
-    "summary": ("pipeline.capture.summary", "print a summary of an MCAP recording"),
+    "summary": ("pipeline.capture.mcap_summary", "print a summary of an MCAP recording"),
     "observe": ("pipeline.capture.observe", "the robot watches other agents (a pianist, a free hand): one MCAP each"),
     "track": ("pipeline.perception.track", "track the hand in both eyes of a recording; frames.parquet"),
     "dataset": ("pipeline.dataset.build", "frames.parquet -> normalised, split, augmented train/test parquet"),
@@ -33,7 +33,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "imitate": ("pipeline.control.imitate", "the model and a Cartesian baseline imitate visual trajectories in the simulator"),
     "comparison-params": ("pipeline.comparison.recipe", "a comparison model's params file for the simulated data"),
     "compare": ("pipeline.evaluation.compare", "Table 4 (forward / inverse / imitation) of several models' metrics, the paper's numbers beside"),
-    "record": ("pipeline.report.record", "a rerun recording (.rrd) of reconstruction, prediction, imitation or tracking"),
+    "record": ("pipeline.report.record_stage", "a rerun recording (.rrd) of reconstruction, prediction, imitation or tracking"),
     "report": ("pipeline.report.stage", "the paper's figures (PNG) and the one-page report reports/README.md"),
     "headline": ("pipeline.headline", "the headline metrics of a run (Tables 2-4, the tracker), small, for `dvc exp show`"),
 }

@@ -7,7 +7,7 @@ import pytest
 
 from pipeline.capture.config import from_dict
 from pipeline.capture.record import capture_to
-from pipeline.capture.summary import summarize
+from pipeline.capture.mcap_summary import summarize
 from pipeline.cli import main
 
 

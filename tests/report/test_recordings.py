@@ -13,7 +13,8 @@ from pipeline.dataset import tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError
 from pipeline.models import load_checkpoint
-from pipeline.report import inputs as I, recordings as RC, rrd
+from pipeline.report import inputs as I, recordings as RC
+from tests.report import rrd
 from tests.report.conftest import N_ROWS, imitation_tables, prediction_tables, write
 
 CASES = ("complete", "vision_only")
