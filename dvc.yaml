@@ -8,6 +8,7 @@ stages:
       - pipeline/capture
       - pipeline/layout.py
       - pipeline/errors.py
+      - pipeline/params.py
     params:
       - babble
     outs:
@@ -25,6 +26,7 @@ stages:
       - data/raw/babbling.mcap
       - pipeline/capture/statistics.py
       - pipeline/capture/reading.py
+      - pipeline/paper.py
     outs:
       # the twin's statistics beside the real robot's: read by summarise and the report
       - reports/metrics/babbling.json:
@@ -43,7 +45,6 @@ stages:
       - pipeline/capture/mcap_io.py
       - pipeline/capture/render_worker.py
       - pipeline/simulation
-      - pipeline/models  # params.py validates the model section through the model registry
       - pipeline/layout.py
       - pipeline/params.py
       - pipeline/io.py
@@ -135,11 +136,12 @@ stages:
       - pipeline/models
       - pipeline/training
       - pipeline/dataset/tables.py
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/layout.py
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     params:
       - model
       - train
@@ -178,6 +180,8 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/metrics.py
+      - pipeline/paper.py
     params:
       - evaluate
       - cases
@@ -206,7 +210,7 @@ stages:
       - data/processed/others/piano_human.parquet
       - data/processed/others/free_motion.parquet
       - pipeline/evaluation/predict.py
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
@@ -224,6 +228,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     params:
       - predict
       - cases
@@ -261,6 +266,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     params:
       - imitate
       - cases
@@ -294,6 +300,7 @@ stages:
       - pipeline/simulation/agents  # the observed agents' names (an unknown one is named)
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     outs:
       - reports/metrics/summary.json
       - reports/tables/summary.md
@@ -314,7 +321,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -353,7 +360,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -391,7 +398,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -428,7 +435,7 @@ stages:
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
-      - pipeline/report/record.py
+      - pipeline/report/record_stage.py
       - pipeline/report/recordings.py
       - pipeline/report/series.py
       - pipeline/evaluation/reconstruct.py
@@ -548,11 +555,12 @@ stages:
         - pipeline/models
         - pipeline/training
         - pipeline/dataset/tables.py
-        - pipeline/evaluation/metrics.py
+        - pipeline/metrics.py
         - pipeline/layout.py
         - pipeline/params.py
         - pipeline/io.py
         - pipeline/errors.py
+        - pipeline/paper.py
       outs:
         - models/comparison/${key}
         - reports/comparison/${key}/dvclive
@@ -593,6 +601,8 @@ stages:
         - pipeline/params.py
         - pipeline/io.py
         - pipeline/errors.py
+        - pipeline/metrics.py
+        - pipeline/paper.py
       outs:
         - reports/comparison/${item}/metrics.json
         - reports/comparison/${item}/table.md
@@ -620,10 +630,11 @@ stages:
       - reports/comparison/poe/metrics.json
       - reports/comparison/mopoe/metrics.json
       - pipeline/evaluation/compare.py
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/layout.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
     outs:
       - reports/metrics/comparison.json
       - reports/tables/comparison.md
@@ -658,7 +669,7 @@ stages:
       - pipeline/perception/recording.py
       - pipeline/perception/scoring.py
       - pipeline/report
-      - pipeline/evaluation/metrics.py
+      - pipeline/metrics.py
       - pipeline/evaluation/summary.py
       - pipeline/simulation/__init__.py
       - pipeline/simulation/agents  # summary.py: the observed agents' names
@@ -676,6 +687,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/paper.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
       - data/processed/frames.parquet

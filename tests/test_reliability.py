@@ -19,7 +19,7 @@ import yaml
 
 from pipeline import errors, io, layout, workers
 from pipeline.cli import main
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.prepare import augment
 from pipeline.errors import DataError, DivergedError, OutputError, ParamError, PipelineError, WorkerError
@@ -117,14 +117,12 @@ def test_an_output_that_cannot_be_written_fails_before_the_work(tmp_path, capsys
 
 
 def test_atomic_writers_name_a_folder_in_the_way_and_leave_no_partial_file(tmp_path):
-    from pipeline.capture.mcap_io import AtomicFile
-
     (tmp_path / "a.json").mkdir()
     (tmp_path / "b.mcap").mkdir()
     with pytest.raises(OutputError, match="a folder is in the way"):
         io.write_json(tmp_path / "a.json", {})
     with pytest.raises(OutputError, match="a folder is in the way"):
-        with AtomicFile(tmp_path / "b.mcap") as f:
+        with io.atomic_file(tmp_path / "b.mcap") as f:
             f.write(b"x")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.mcap"]
 
@@ -158,15 +156,13 @@ def test_a_bad_second_recipe_is_named_and_nothing_is_written(tmp_path, capsys):
 
 
 def test_stale_temporary_files_of_a_dead_run_are_removed_by_the_next(tmp_path):
-    from pipeline.capture.mcap_io import AtomicFile
-
     dead, alive = _dead_pid(), os.getppid()
     stale = [tmp_path / f".train.parquet.tmp-{dead}", tmp_path / f".babbling.mcap.{dead}.partial"]
     live = tmp_path / f".train.parquet.tmp-{alive}"
     for p in (*stale, live):
         p.write_text("x")
     train, _ = _tables(tmp_path)  # writes train.parquet
-    with AtomicFile(tmp_path / "babbling.mcap") as f:
+    with io.atomic_file(tmp_path / "babbling.mcap") as f:
         f.write(b"x")
     assert not any(p.exists() for p in stale) and live.exists()
 
@@ -188,12 +184,13 @@ def test_a_text_column_is_named_in_every_table(tmp_path, capsys):
                    "--output", tmp_path / "out.npz")
     assert rc == 2 and "column 'v_t.x_L' holds text values" in err
     # the frames table, by its features schema
-    df = F.to_frame({name: np.zeros((3, max(len(names), 1))) for name, (_, names, _, _) in F.FEATURES.items()})
+    df = frames_table.to_frame({name: np.zeros((3, max(len(names), 1)))
+                                for name, (_, names, _, _) in frames_table.FEATURES.items()})
     df["lost.L"] = ["yes", "no", "yes"]
     frames = tmp_path / "frames.parquet"
     tables.write_table(frames, df, {})
     with pytest.raises(DataError, match="column 'lost.L' holds text values, expected true/false values"):
-        F.read(frames)
+        frames_table.read(frames)
 
 
 def test_an_empty_training_table_is_named(tmp_path, capsys):

@@ -39,7 +39,7 @@ from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, 
                                      write_midi)
 from pipeline.capture.render_worker import snapshot
 from pipeline.errors import ParamError
-from pipeline.io import sha256
+from pipeline.io import atomic_file, sha256
 from pipeline.params import from_dict, load_yaml, require
 from pipeline.simulation import agents
 from pipeline.simulation.human_body import hand_centre
@@ -207,7 +207,7 @@ def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progre
 def capture_to(agent: str, cfg: ObserveConfig, babble: BabbleConfig, path, progress=None,
                reference: dict | None = None) -> ObserveStats:
     """Capture to ``path`` atomically: an interrupted capture leaves nothing there."""
-    with mcap_io.AtomicFile(path) as stream:
+    with atomic_file(path) as stream:
         return capture(agent, cfg, babble, stream, progress=progress, reference=reference)
 
 

@@ -20,7 +20,7 @@ import pandas as pd
 import torch
 from tqdm import tqdm
 
-from pipeline import layout, params as P
+from pipeline import layout, paper, params as P
 from pipeline.capture import config as babble_config
 from pipeline.control import scoring, targets as T
 from pipeline.control.cartesian import POINTS, CartesianController, Kinematics, calibrate
@@ -28,18 +28,18 @@ from pipeline.control.config import COMMANDS, ImitateConfig, from_params
 from pipeline.control.loop import ModelController, check_case, run_target
 from pipeline.control.plant import Plant
 from pipeline.capture.record import scene_config
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.tables import TRAJECTORY, read_complete, write_table
 from pipeline.errors import ParamError
 from pipeline.io import write_json
-from pipeline.models import load_checkpoint
+from pipeline.models import check_model_params, load_checkpoint
 from pipeline.models.inference import frozen
 from pipeline.perception import centre, config as track_config
 
 log = logging.getLogger(__name__)
 
-PAPER = {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13}}  # MSE% on the 4 v dims
+PAPER = paper.IMITATION  # Table 3's imitation rows, MSE% on the 4 v dims
 
 
 def add_arguments(parser) -> None:
@@ -126,7 +126,7 @@ class Rig:
 
 
 def configure(args) -> Setup:
-    prm = P.load(args.params)
+    prm = P.load(args.params, check_model_params)
     raw = prm.raw
     cfg = from_params(raw, prm.source)
     try:
@@ -149,7 +149,7 @@ def load(args, s: Setup) -> Inputs:
     norm = Normalisation.load(args.normalisation)
     model, payload = load_checkpoint(args.model)
     net = frozen(model)
-    frames, frames_meta = F.read(args.frames)
+    frames, frames_meta = frames_table.read(args.frames)
     _, test_samples, _ = read_complete(args.test)
     test_samples = np.asarray(test_samples, np.int64)
     sample = frames["sample"].to_numpy(np.int64)
@@ -173,7 +173,8 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
     kin = Kinematics(scene_config(s.babble), plant.limits)
     log.info("arm reach from the shoulder %.3f m (+ margin %.3f m)", kin.reach, cfg.reach_margin)
     # the calibrated baseline's point: from the training frames' encoders and tracked v (no ground truth)
-    calib = calibrate(kin, plant.eyes, inp.pool[F.columns("q")].to_numpy(float), inp.pool[T.V].to_numpy(float))
+    calib = calibrate(kin, plant.eyes, inp.pool[frames_table.columns("q")].to_numpy(float),
+                      inp.pool[T.V].to_numpy(float))
     kin.locals["calibrated"] = calib["offset_m"]
     log.info("calibrated hand point (r_hand frame) %s m from %d training frames (residual median %.1f mm, p95 %.1f mm); "
              "end effector %s, hand centre %s", np.round(calib["offset_m"], 4), calib["frames"],
@@ -320,10 +321,11 @@ def write(args, metrics: dict, traj: pd.DataFrame, notes: pd.DataFrame, meta: di
 
 def log_headline(metrics: dict, cfg: ImitateConfig, reference: str) -> None:
     b = metrics["targets"]["babbling"]
-    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian (%s) MSE%% %.3f (%.1f px); paper 0.48 / 1.07; "
+    log.info("babbling: model MSE%% %.3f (%.1f px), cartesian (%s) MSE%% %.3f (%.1f px); paper %s / %s; "
              "%s MSE%% %.3f (%.1f px)",
              b["model"]["mse_percent"] or np.nan, b["model"]["px_mean"] or np.nan, cfg.cartesian_point,
              b["cartesian"]["mse_percent"] or np.nan, b["cartesian"]["px_mean"] or np.nan,
+             PAPER["babbling"]["model"], PAPER["babbling"]["cartesian"],
              reference, b[reference]["mse_percent"] or np.nan, b[reference]["px_mean"] or np.nan)
 
 

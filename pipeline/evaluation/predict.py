@@ -25,13 +25,13 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline import layout, params as P
-from pipeline.dataset import frames as F, tables
+from pipeline import layout, paper, params as P
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError
-from pipeline.evaluation.metrics import mse_percent
+from pipeline.metrics import mse_percent
 from pipeline.io import write_json
-from pipeline.models import load_checkpoint
+from pipeline.models import check_model_params, load_checkpoint
 from pipeline.perception.observed import read_observed
 
 log = logging.getLogger(__name__)
@@ -39,8 +39,7 @@ SECTION = "predict"
 V_T = layout.BLOCKS["v_t"]
 V_PREV = layout.BLOCKS["v_prev"]
 V_NAMES = layout.SIGNALS["v"][0]  # x_L, y_L, x_R, y_R
-PAPER = {"self": {"one_step": 0.21, "multi_step_50": 0.42},
-         "others": {"piano_human": 0.64, "free_motion": 0.69}}
+PAPER = paper.PREDICTION  # Table 3's prediction rows
 
 
 # references that use no model, from what the model sees at the start (v_k, v_{k-1}): where the
@@ -124,7 +123,7 @@ def observed_sequence(name: str, df: pd.DataFrame, norm: Normalisation, mask: np
     if (np.diff(samples) <= 0).any():
         r = int(np.argmax(np.diff(samples) <= 0)) + 1
         raise DataError(path, "samples are not in increasing order", row=r, column="sample")
-    px = df[F.columns("v")].to_numpy(np.float64)
+    px = df[frames_table.columns("v")].to_numpy(np.float64)
     lo, hi = norm.lo[V_T.slice], norm.hi[V_T.slice]
     v = 2.0 * (px - lo) / (hi - lo) - 1.0
     seen = np.isfinite(v).all(1)
@@ -278,7 +277,7 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
 
 
 def run(args) -> int:
-    prm = P.load(args.params)
+    prm = P.load(args.params, check_model_params)
     cfg = config_from(prm)
     torch.manual_seed(0)
     log.info("predict params: %s; model %s", cfg, args.model)
@@ -311,7 +310,7 @@ def run(args) -> int:
         metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale)
         if seq.name == "self":
             if args.frames:
-                fr, _ = F.read(args.frames)
+                fr, _ = frames_table.read(args.frames)
                 metrics["within_swing"] = within_swing(multi, fr.set_index("sample")["cycle"], norm)
             result["self"] = metrics
         else:

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from pipeline.dataset import frames as F, tables
+from pipeline.dataset import frames as frames_table, tables
 from pipeline.errors import DataError
 from pipeline.io import sha256, write_json
 from pipeline.perception import recording as R, scoring, stereo
@@ -29,7 +29,7 @@ log = logging.getLogger(__name__)
 
 KIND = "observed"
 OBSERVED_FEATURES = ("sample", "time", "v", "v_true", "v_features", "lost", "edge", "in_view", "hand_pixels", "s")
-COLUMNS = [c for f in OBSERVED_FEATURES for c in F.columns(f)]
+COLUMNS = [c for f in OBSERVED_FEATURES for c in frames_table.columns(f)]
 DESCRIPTIONS = {"v_true": "the other agent's hand centre projected (ground truth; scoring only)",
                 "in_view": "ground truth: the other agent's hand centre projects inside the image",
                 "s": "MIDI note the demonstrator sounds (the latest struck), -1 when silent"}
@@ -44,20 +44,20 @@ def to_frame(values: dict) -> pd.DataFrame:
     """feature -> N x k (or N) array -> the observed table, in the frames schema's dtypes."""
     data = {}
     for name in OBSERVED_FEATURES:
-        dt, names, _, _ = F.FEATURES[name]
+        dt, names, _, _ = frames_table.FEATURES[name]
         a = np.asarray(values[name])
         a = a.reshape(len(a), -1)
         if a.shape[1] != max(len(names), 1):
             raise ValueError(f"feature {name}: {a.shape[1]} columns, expected {max(len(names), 1)}")
-        for col, v in zip(F.columns(name), a.T):
+        for col, v in zip(frames_table.columns(name), a.T):
             data[col] = v.astype(dt)
     return pd.DataFrame(data)
 
 
 def features_info() -> dict:
     return {name: {"dtype": dt, "shape": [max(len(names), 1)], "names": list(names) or None, "unit": unit,
-                   "columns": F.columns(name), "description": DESCRIPTIONS.get(name, desc)}
-            for name, (dt, names, unit, desc) in F.FEATURES.items() if name in OBSERVED_FEATURES}
+                   "columns": frames_table.columns(name), "description": DESCRIPTIONS.get(name, desc)}
+            for name, (dt, names, unit, desc) in frames_table.FEATURES.items() if name in OBSERVED_FEATURES}
 
 
 def read_observed(path) -> tuple[pd.DataFrame, dict]:
@@ -73,7 +73,7 @@ def read_observed(path) -> tuple[pd.DataFrame, dict]:
         a = df[col].to_numpy(dtype=np.float64)
         if not np.isfinite(a).all():
             raise DataError(path, "value is not finite", row=int(np.argmin(np.isfinite(a))), column=col)
-    for side in F.EYE_SIDES:
+    for side in frames_table.EYE_SIDES:
         lost = df[f"lost.{side}"].to_numpy(bool)
         for col in (f"v.x_{side}", f"v.y_{side}"):
             found = np.isfinite(df[col].to_numpy(dtype=np.float64))
@@ -98,8 +98,8 @@ def babbling_reference(path, cfg) -> tuple[object, dict, dict | None]:
     babbled tracked v range per channel {column: [min, max]} or None)."""
     if path is None:
         return None, {"applied": False, "why_not": "no --babbling-frames given: v is the blob centroid"}, None
-    df, meta = F.read(path)
-    ranges = {c: [float(np.nanmin(df[c])), float(np.nanmax(df[c]))] for c in F.columns("v")}
+    df, meta = frames_table.read(path)
+    ranges = {c: [float(np.nanmin(df[c])), float(np.nanmax(df[c]))] for c in frames_table.columns("v")}
     if cfg.point != "centre":
         return None, {"applied": False, "why_not": f"track.point is {cfg.point}"}, ranges
     raw = meta.get("hand_centre_model")
@@ -126,12 +126,12 @@ def outside_range(v: np.ndarray, ranges: dict | None) -> dict | None:
     """Share of the tracked samples (both eyes) outside the babbled tracked v range on any channel."""
     if ranges is None:
         return None
-    lo = np.array([ranges[c][0] for c in F.columns("v")])
-    hi = np.array([ranges[c][1] for c in F.columns("v")])
+    lo = np.array([ranges[c][0] for c in frames_table.columns("v")])
+    hi = np.array([ranges[c][1] for c in frames_table.columns("v")])
     ok = np.isfinite(v).all(1)
     out = ((v[ok] < lo) | (v[ok] > hi)).any(1)
     per = {c: float(((v[ok][:, i] < lo[i]) | (v[ok][:, i] > hi[i])).mean()) if ok.any() else None
-           for i, c in enumerate(F.columns("v"))}
+           for i, c in enumerate(frames_table.columns("v"))}
     return {"share_outside": float(out.mean()) if ok.any() else None, "samples": int(ok.sum()),
             "samples_outside": int(out.sum()), "per_channel": per,
             "babbled_range_px": {c: [round(a, 2), round(b, 2)] for c, (a, b) in ranges.items()},

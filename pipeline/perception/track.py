@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.io import sha256, write_json
 from pipeline.perception import centre, config as C, recording as R, scoring, stereo, trackers
 
@@ -100,7 +100,7 @@ def build_frames(sig: R.Signals, eyes: dict, cfg: C.TrackConfig, fps: float):
         "s": sig.note, "u": sig.u_deg_s,
     }
     assert all(len(np.asarray(a)) == n for a in values.values())
-    return F.to_frame(values)
+    return frames_table.to_frame(values)
 
 
 def run(args) -> int:
@@ -120,7 +120,7 @@ def run(args) -> int:
     seconds = time.perf_counter() - t0
     df = build_frames(sig, eyes, cfg, float(babble["sample_rate"] or 4.0))
     metrics = score(df, eyes, sig, cfg, holdout, models, centre_report, estimate, seconds)
-    F.write(args.frames, args.meta_dir, df, frames_meta(path, babble, sig, eyes, cfg, models, len(df)))
+    frames_table.write(args.frames, args.meta_dir, df, frames_meta(path, babble, sig, eyes, cfg, models, len(df)))
     write_json(args.metrics, metrics)
     log_scores(metrics)
     return 0
@@ -182,7 +182,7 @@ def score(df, eyes: dict, sig: R.Signals, cfg: C.TrackConfig, holdout: np.ndarra
 
 
 def frames_meta(path: Path, babble: dict, sig: R.Signals, eyes: dict, cfg: C.TrackConfig, models, n: int) -> dict:
-    return F.info(n, float(babble["sample_rate"] or 4.0),
+    return frames_table.info(n, float(babble["sample_rate"] or 4.0),
                   source={"path": str(path), "sha256": sha256(path), "seed": babble["seed"]},
                   keyboard_notes=babble["notes"],
                   highest_note=max(babble["notes"]) if babble["notes"] else None,

@@ -21,6 +21,7 @@ from pipeline import params as P
 from pipeline.errors import DataError
 from pipeline.evaluation.compare import chart
 from pipeline.io import write_text
+from pipeline.paper import TABLE3 as T3, TABLE3_UNITS as U
 from pipeline.report import figures as FIG, inputs as I, page as PG, sources as SRC
 from pipeline.report.config import ReportConfig, from_params
 
@@ -95,7 +96,6 @@ def scale_lines(norm, babbling, babbling_path) -> list[str]:
     """Our data's ranges (normalisation.json) beside the ranges the paper's figures imply, and
     what babbling.json says of the scale: why most simulated verdicts are withheld."""
     from pipeline import layout
-    from pipeline.evaluation.summary import PAPER as T3
 
     rng = norm.hi - norm.lo
     out = []
@@ -110,8 +110,9 @@ def scale_lines(norm, babbling, babbling_path) -> list[str]:
         out.append(f"| {sig} | {per} | {implied} |")
     lines = ["MSE% is relative to each channel's range (1 / range squared), so on a wider workspace the same "
              "MSE% is a larger error in degrees and pixels. Our ranges (from `normalisation.json`, max - min) beside "
-             "the ranges the paper's own figures imply (its Table 2 text: 0.46 % ~ 1.29 deg, 0.05 % ~ 1.85 px, "
-             "1.29 % ~ 2.16 deg/s):", "", "| signal | ours, per channel | the paper's, implied |", "|---|---|---|",
+             "the ranges the paper's own figures imply (its Table 2 text: "
+             f"{U['q'][0][0]} % ~ {U['q'][0][1]} deg, {U['v'][0][0]} % ~ {U['v'][0][1]} px, "
+             f"{U['u'][0][0]} % ~ {U['u'][0][1]} deg/s):", "", "| signal | ours, per channel | the paper's, implied |", "|---|---|---|",
              *out, ""]
     if babbling is None:
         lines.append(f"`{babbling_path}` (the babbling's statistics beside the robot's) is not written: no scale is "
@@ -316,10 +317,10 @@ def reconstruction_section(b: Build) -> None:
 def reconstructed(b: Build):
     """(test rows, their samples, case -> (mean, std) in physical units) for the figure."""
     from pipeline.dataset import tables
-    from pipeline.models import load_checkpoint
+    from pipeline.models import check_model_params, load_checkpoint
     from pipeline.report.series import reconstruct_cases
 
-    prm = P.load(b.args.params)
+    prm = P.load(b.args.params, check_model_params)
     rows, samples, _ = tables.read_complete(b.args.test)
     model, _ = load_checkpoint(b.args.model)
     masks = {c: prm.case_masks[c] for c in b.cfg.reconstruction_cases}

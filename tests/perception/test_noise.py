@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.dataset import frames as F
+from pipeline.dataset import frames as frames_table
 from pipeline.errors import ParamError
 from pipeline.perception import config as C, noise, recording as R
 
@@ -48,8 +48,8 @@ def test_the_track_stage_adds_the_noise_to_v_and_not_to_lost_frames(tracked, tmp
     args = argparse.Namespace(params=str(params), input=str(tracked[0]["mcap"]), frames=str(tmp_path / "f.parquet"),
                               meta_dir=str(tmp_path / "meta"), metrics=str(tmp_path / "m.json"))
     assert track.run(args) == 0
-    clean, _ = F.read(tracked[0]["frames"])
-    noisy, meta = F.read(tmp_path / "f.parquet")
+    clean, _ = frames_table.read(tracked[0]["frames"])
+    noisy, meta = frames_table.read(tmp_path / "f.parquet")
     assert meta["tracker_noise"] == {"px": 1.5, "seed": 3}
     for eye in R.EYES:
         side = R.SIDE[eye]
