@@ -296,8 +296,8 @@ stages:
       - reports/metrics/prediction.json
       - reports/metrics/imitation.json
       - pipeline/evaluation/summary.py
-      - pipeline/simulation/__init__.py
-      - pipeline/simulation/agents  # the observed agents' names (an unknown one is named)
+      - pipeline/capture/__init__.py
+      - pipeline/capture/agents  # the observed agents' names (an unknown one is named)
       - pipeline/io.py
       - pipeline/errors.py
       - pipeline/paper.py
@@ -671,8 +671,8 @@ stages:
       - pipeline/report
       - pipeline/metrics.py
       - pipeline/evaluation/summary.py
-      - pipeline/simulation/__init__.py
-      - pipeline/simulation/agents  # summary.py: the observed agents' names
+      - pipeline/capture/__init__.py
+      - pipeline/capture/agents  # summary.py: the observed agents' names
       - pipeline/evaluation/compare.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py

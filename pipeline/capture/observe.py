@@ -1,6 +1,6 @@
 """`python -m pipeline observe`: the robot watches other agents, recorded to MCAP.
 
-The demonstrations (pipeline/simulation/agents/: one module per agent, found by name), each
+The demonstrations (pipeline/capture/agents/: one module per agent, found by name), each
 seen only through the robot's own eyes: the babbling's cameras, renderer, image format, sample rate and keyboard (the
 `babble:` section), with the robot's arm at rest out of both views:
 

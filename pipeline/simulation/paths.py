@@ -5,14 +5,10 @@ the order of the code below (the same seed gives the same path)."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pipeline.simulation.human_body import FINGER_PITCH_DEG, playing_rotation
-
-if TYPE_CHECKING:
-    from pipeline.simulation.agents.free_motion import FreeMotionConfig
 
 
 def min_jerk(s: np.ndarray | float):
@@ -48,9 +44,10 @@ class Waypoints:
 
 class FreePath:
     """A smooth, human-like hand path: per axis a sum of sines of random frequency and phase,
-    scaled so that its largest excursion is the axis' amplitude; the hand turns likewise."""
+    scaled so that its largest excursion is the axis' amplitude; the hand turns likewise.
+    ``cfg``: the free-moving hand's params (pipeline/capture/agents/free_motion.py)."""
 
-    def __init__(self, cfg: FreeMotionConfig, rng: np.random.Generator):
+    def __init__(self, cfg, rng: np.random.Generator):
         self.cfg = cfg
         k = cfg.components
         self.freq = rng.uniform(cfg.min_frequency, cfg.max_frequency, size=(6, k))
@@ -81,7 +78,7 @@ class WorkspacePath:
     TRIES = 40
     CHECKS = 9  # points checked along a move
 
-    def __init__(self, cfg: FreeMotionConfig, rng: np.random.Generator, points):
+    def __init__(self, cfg, rng: np.random.Generator, points):
         from scipy.spatial import cKDTree
 
         pts = np.asarray(points, dtype=float).reshape(-1, 3)

@@ -18,7 +18,7 @@ from pipeline.capture.reading import decoders, iter_messages
 from pipeline.cli import main
 from pipeline.errors import DataError, ParamError
 from pipeline.simulation import agents, human_body as body, piano
-from pipeline.simulation.agents import piano_human as ph
+from pipeline.capture.agents import piano_human as ph
 from pipeline.simulation.observer import ObserverView
 from pipeline.simulation.scene import SceneConfig
 

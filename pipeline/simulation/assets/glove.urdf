@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- A person's gloved hand with a bit of bare wrist, and no arm: the free-motion
-demonstration (pipeline/simulation/agents/free_motion.py) moves it through the air in front of the
+demonstration (pipeline/capture/agents/free_motion.py) moves it through the air in front of the
 robot. The hand's visuals are human_arm.urdf's (a test checks that they are the same); the
 link frame is at the wrist, the fingers point along -z (their tips curled towards +x), the
 palm faces +x. No collision. -->

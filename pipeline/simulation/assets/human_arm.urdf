@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- A seated adult's right arm, for the robot to watch (pipeline/simulation/agents/piano_human.py).
+<!-- A seated adult's right arm, for the robot to watch (pipeline/capture/agents/piano_human.py).
 
 Frame of the base (`torso`): x forward (where the person faces), y to the person's left, z up;
 its origin is the right shoulder's centre. At zero every joint leaves the arm hanging down

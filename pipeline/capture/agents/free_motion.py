@@ -20,7 +20,7 @@ from pipeline.capture.reading import iter_messages
 from pipeline.errors import DataError
 from pipeline.params import require
 from pipeline.simulation import piano
-from pipeline.simulation.agents import Agent, require_vector
+from pipeline.capture.agents import Agent, require_vector
 from pipeline.simulation.human_body import GLOVE_URDF, GloveBody, hand_centre, quat_from_matrix
 from pipeline.simulation.paths import FreePath, WorkspacePath
 from pipeline.simulation.scene import SceneConfig

@@ -23,7 +23,7 @@ from pipeline.capture.reading import iter_messages
 from pipeline.errors import DataError
 from pipeline.params import require
 from pipeline.simulation import piano
-from pipeline.simulation.agents import Agent, require_vector
+from pipeline.capture.agents import Agent, require_vector
 from pipeline.simulation.human_body import (HUMAN_ARM_URDF, HUMAN_FORCE, HUMAN_JOINTS, HUMAN_REST, HAND_YAW_GAIN,
                                             HumanArmBody, hand_centre, hand_geometry, key_top, playing_rotation,
                                             quat_from_matrix)
