@@ -41,7 +41,7 @@ from pipeline.capture.render_worker import snapshot
 from pipeline.errors import ParamError
 from pipeline.io import atomic_file, sha256
 from pipeline.params import from_dict, load_yaml, require
-from pipeline.simulation import agents
+from pipeline.capture import agents
 from pipeline.simulation.human_body import hand_centre
 from pipeline.simulation.observer import ROBOT_REST_DEG, ObserverView, robot_rest_joints
 

@@ -17,7 +17,8 @@ from pipeline.capture.config import from_dict as babble_from_dict
 from pipeline.capture.reading import decoders, iter_messages
 from pipeline.cli import main
 from pipeline.errors import DataError, ParamError
-from pipeline.simulation import agents, human_body as body, piano
+from pipeline.capture import agents
+from pipeline.simulation import human_body as body, piano
 from pipeline.capture.agents import piano_human as ph
 from pipeline.simulation.observer import ObserverView
 from pipeline.simulation.scene import SceneConfig
