@@ -79,6 +79,13 @@ MODALITY_DIMS: dict[str, int] = {m: s.stop - s.start for m, s in MODALITY_SLICES
 assert DIM == 28 and len(CHANNELS) == DIM
 
 
+def per_modality(size_of) -> dict:
+    """{modality: size_of(its width)}, in MODALITIES order, where the width is the modality's
+    number of columns (t and t-1: 8 for q, v and u, 2 for p and s). For a model's per-modality
+    sizes that follow the modality's width, e.g. the MVAE's 5 units per column."""
+    return {m: size_of(MODALITY_DIMS[m]) for m in MODALITIES}
+
+
 def columns_of(block_names) -> list[int]:
     """Column numbers of a list of block names (``q_t``) or modality names (``q``)."""
     cols: list[int] = []

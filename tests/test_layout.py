@@ -50,3 +50,8 @@ def test_shift_to_prev_moves_each_t_part_into_its_prev_slots():
         assert (s[0, t] == layout.MISSING).all()
     # the shifted row is exactly the previous_only case's pattern
     assert np.array_equal(s[0] != layout.MISSING, layout.mask_of([f"{m}_prev" for m in layout.MODALITIES]))
+
+
+def test_per_modality_maps_each_modalitys_width_in_network_order():
+    assert layout.per_modality(lambda d: d) == {"q": 8, "v": 8, "p": 2, "s": 2, "u": 8}
+    assert list(layout.per_modality(str)) == list(layout.MODALITIES)

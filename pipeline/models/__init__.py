@@ -1,32 +1,44 @@
 """Model registry: every model is chosen by name in params.yaml (``model.name``) and has the
-same face (masked 28-vector in, ModelOutput out). A checkpoint holds the name, the config and
-the weights, and loads with ``torch.load(..., weights_only=True)``."""
+same face (masked 28-vector in, ModelOutput out; base.py). A checkpoint holds the name, the
+config and the weights, and loads with ``torch.load(..., weights_only=True)``.
+
+The registry is built when this package is first imported: every module of the package is
+imported, and every subclass of ``base.Model`` they define is registered under its ``name``
+(with its ``config_class``). A new model is one new module here; params.yaml then names it.
+The MVAE, the paper's comparison (Section 4.6: vae, droniou, ffnets) and two product-of-experts
+models beyond it (poe, mopoe)."""
 
 from __future__ import annotations
 
+import importlib
 import json
-from pathlib import Path
+import pkgutil
 
 import torch
 
 from pipeline.errors import DataError, ParamError
-from pipeline.models.droniou import Droniou, DroniouConfig
-from pipeline.models.ffnets import FFNets, FFNetsConfig
-from pipeline.models.mopoe import MoPoE, MoPoEConfig
-from pipeline.models.mvae import MVAE, MVAEConfig
-from pipeline.models.poe import PoE, PoEConfig
-from pipeline.models.vae import VAE, VAEConfig
+from pipeline.models.base import Model
 
-# name -> (model class, config class)
-MODELS = {
-    "mvae": (MVAE, MVAEConfig),
-    # the paper's comparison (Section 4.6) and two product-of-experts models beyond it
-    "vae": (VAE, VAEConfig),
-    "droniou": (Droniou, DroniouConfig),
-    "ffnets": (FFNets, FFNetsConfig),
-    "poe": (PoE, PoEConfig),
-    "mopoe": (MoPoE, MoPoEConfig),
-}
+
+def _registry() -> dict[str, type[Model]]:
+    """name -> model class, of every Model subclass defined by this package's modules."""
+    for info in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{info.name}")
+    found: dict[str, type[Model]] = {}
+    todo = list(Model.__subclasses__())
+    while todo:
+        cls = todo.pop()
+        todo.extend(cls.__subclasses__())
+        if "name" not in cls.__dict__:  # an abstract intermediate base
+            continue
+        if cls.name in found and found[cls.name] is not cls:
+            raise TypeError(f"two model classes named {cls.name!r}: {found[cls.name].__qualname__} "
+                            f"and {cls.__qualname__}")
+        found[cls.name] = cls
+    return dict(sorted(found.items()))
+
+
+MODELS: dict[str, type[Model]] = _registry()
 
 
 def _split(model_params: dict, source: str):
@@ -35,8 +47,8 @@ def _split(model_params: dict, source: str):
     name = model_params.get("name")
     if name not in MODELS:
         raise ParamError("model.name", f"expected one of {sorted(MODELS)}, got {name!r}", source)
-    cls, config_cls = MODELS[name]
-    config = from_dict(config_cls, {k: v for k, v in model_params.items() if k != "name"}, "model", source)
+    cls = MODELS[name]
+    config = from_dict(cls.config_class, {k: v for k, v in model_params.items() if k != "name"}, "model", source)
     return cls, config
 
 
@@ -110,7 +122,8 @@ def model_from_payload(path, payload) -> torch.nn.Module:
     state = payload["state_dict"]
     if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
         raise DataError(path, "the checkpoint's state_dict is not a mapping of names to tensors", column="state_dict")
-    cls, config_cls = MODELS[payload["model"]]
+    cls = MODELS[payload["model"]]
+    config_cls = cls.config_class
     from pipeline.params import from_dict
 
     try:

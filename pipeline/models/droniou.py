@@ -30,14 +30,16 @@ import torch.nn.functional as F
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelConfig, ModelOutput
+from pipeline.models.base import Model, ModelConfig, ModelOutput
+from pipeline.models.losses import residual_variance_nll
 
 
 @dataclass(frozen=True)
 class DroniouConfig(ModelConfig):
-    # sizes per modality (q, v, p, s, u), chosen to match the MVAE's modality layers (40-20 / 10-5)
-    models: dict = field(default_factory=lambda: {"q": 40, "v": 40, "p": 10, "s": 10, "u": 40})
-    factors: dict = field(default_factory=lambda: {"q": 20, "v": 20, "p": 5, "s": 5, "u": 20})
+    # sizes per modality (q, v, p, s, u), chosen to match the MVAE's modality layers: by the
+    # modality's width d (8 or 2 columns), 5d (40, 10) and 2.5d (20, 5)
+    models: dict = field(default_factory=lambda: layout.per_modality(lambda d: 5 * d))
+    factors: dict = field(default_factory=lambda: layout.per_modality(lambda d: 5 * d // 2))
     params: int = 100
     classes: int = 1
     softmax_noise: float = 1.0  # std of the class layer's training noise (the original's 1.0)
@@ -50,12 +52,13 @@ def _param(*shape, std: float) -> nn.Parameter:
     return nn.Parameter(nn.init.trunc_normal_(torch.empty(*shape), std=std, a=-2 * std, b=2 * std))
 
 
-class Droniou(nn.Module):
+class Droniou(Model):
     name = "droniou"
+    config_class = DroniouConfig
 
     def __init__(self, config: DroniouConfig | None = None):
-        super().__init__()
-        self.config = c = config or DroniouConfig()
+        super().__init__(config)
+        c = self.config
         mods = layout.MODALITIES
         for key in ("models", "factors"):
             if set(getattr(c, key)) != set(mods):
@@ -74,7 +77,7 @@ class Droniou(nn.Module):
         self.b_class = nn.Parameter(torch.zeros(c.classes))
         self.b_param = nn.Parameter(torch.zeros(c.params))
         self.out_log_var = nn.Parameter(torch.zeros(layout.DIM))
-        self.register_buffer("log_floor", torch.log(torch.tensor(c.variance_floor)))
+        self.register_log_floor(c.variance_floor)
 
     def _weights(self, n: int, width: int, like: torch.Tensor) -> list:
         """Per-modality weights: random and normalised while training, 1/M at inference."""
@@ -104,7 +107,7 @@ class Droniou(nn.Module):
             back = torch.tanh((fc * (param @ wfp.T)) @ wmf.T + bm)
             outs.append(torch.tanh(back @ wm.T + bx))
         mean = torch.cat(outs, dim=1)
-        log_var = torch.logaddexp(self.out_log_var, self.log_floor).expand_as(mean)
+        log_var = self.floored_log_var(self.out_log_var).expand_as(mean)
         return ModelOutput(mean, log_var)
 
     def loss(self, out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta: float):
@@ -113,6 +116,6 @@ class Droniou(nn.Module):
         sq = (out.mean - target) ** 2
         parts = {m: sq[:, s].sum(1).mean() for m, s in layout.MODALITY_SLICES.items()}
         recon = sum(parts.values())
-        var_nll = 0.5 * (sq.detach() * torch.exp(-out.log_var) + out.log_var).mean()
+        var_nll = residual_variance_nll(sq, out.log_var).mean()
         return recon + var_nll, {"recon": recon.detach(), "kl": recon.new_zeros(()),
                                  **{f"sse_{m}": v.detach() for m, v in parts.items()}}

@@ -17,22 +17,23 @@ import torch.nn.functional as F
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelConfig
 from pipeline.layout import MISSING
-from pipeline.models.mvae import ACTIVATIONS, BlockLinear
+from pipeline.models.base import ModelConfig, activation
+from pipeline.models.mvae import BlockLinear
 
 BLOCKS = tuple(layout.BLOCKS.values())  # column order
 
 
 @dataclass(frozen=True)
 class ExpertsConfig(ModelConfig):
-    # hidden sizes of each block's encoder, by signal (q_t and q_prev share the sizes, not weights)
-    encoder_hidden: dict = field(default_factory=lambda: {
-        "q": [40, 20], "v": [40, 20], "p": [10, 5], "s": [10, 5], "u": [40, 20]})
+    # hidden sizes of each block's encoder, by signal (q_t and q_prev share the sizes, not weights):
+    # the MVAE's, by the modality's width d (8 or 2 columns): 5d-2.5d (40-20, 10-5)
+    encoder_hidden: dict = field(default_factory=lambda: layout.per_modality(lambda d: [5 * d, 5 * d // 2]))
     latent: int = 28
-    # one decoder per modality (q, v, p, s, u), each from the whole latent
-    decoder_hidden: dict = field(default_factory=lambda: {
-        "q": [64, 40], "v": [64, 40], "p": [32, 10], "s": [32, 10], "u": [64, 40]})
+    # one decoder per modality (q, v, p, s, u), each from the whole latent: 64-40 for the wide
+    # modalities (q, v, u), 32-10 for the narrow ones (p, s)
+    decoder_hidden: dict = field(default_factory=lambda: layout.per_modality(
+        lambda d: [64, 5 * d] if d > 2 else [32, 5 * d]))
     activation: str = "elu"
     variance_floor: float = 1e-4
     sample_latent: bool = False  # reparameterised sample of the joint posterior while training
@@ -68,13 +69,11 @@ class Experts(nn.Module):
 
     def __init__(self, c: ExpertsConfig):
         super().__init__()
-        if c.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}, not {c.activation!r}")
+        act = activation(c.activation)
         for key in ("encoder_hidden", "decoder_hidden"):
             sizes = getattr(c, key)
             if set(sizes) != set(layout.MODALITIES) or len({len(v) for v in sizes.values()}) != 1:
                 raise ValueError(f"{key}: one list per modality {list(layout.MODALITIES)}, all of one depth")
-        act = ACTIVATIONS[c.activation]
         self.latent = c.latent
         enc = [[b.stop - b.start, *c.encoder_hidden[b.signal]] for b in BLOCKS]
         layers: list[nn.Module] = []

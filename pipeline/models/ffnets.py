@@ -31,7 +31,8 @@ from torch import nn
 
 from pipeline import layout
 from pipeline.layout import MISSING
-from pipeline.models.base import ModelConfig, ModelOutput
+from pipeline.models.base import Model, ModelConfig, ModelOutput
+from pipeline.models.losses import residual_variance_nll
 
 FORWARD_IN = ("q_prev", "v_prev", "p_prev", "s_prev", "u_prev")
 FORWARD_OUT = ("q_t", "v_t", "p_t", "s_t")
@@ -62,12 +63,13 @@ def _idx(blocks) -> torch.Tensor:
     return torch.tensor(layout.columns_of(blocks), dtype=torch.long)
 
 
-class FFNets(nn.Module):
+class FFNets(Model):
     name = "ffnets"
+    config_class = FFNetsConfig
 
     def __init__(self, config: FFNetsConfig | None = None):
-        super().__init__()
-        self.config = c = config or FFNetsConfig()
+        super().__init__(config)
+        c = self.config
         if c.missing_inputs not in ("flag", "mean"):
             raise ValueError(f"missing_inputs must be 'flag' or 'mean', not {c.missing_inputs!r}")
         if "u_t" not in c.inverse_targets or not set(c.inverse_targets) <= {"u_t", "u_prev"}:
@@ -114,7 +116,7 @@ class FFNets(nn.Module):
         two constants' fits (disjoint parameters: they do not touch the networks)."""
         sq = (out.mean - target) ** 2
         fwd, inv = sq[:, self.f_out].mean(), sq[:, self.i_out].mean()
-        var_nll = 0.5 * (sq.detach() * torch.exp(-out.log_var) + out.log_var)[:, self.net_cols].mean()
+        var_nll = residual_variance_nll(sq, out.log_var)[:, self.net_cols].mean()
         mean_fit = ((self.data_mean - target) ** 2).mean()
         recon = fwd + inv
         return recon + var_nll + mean_fit, {"recon": recon.detach(), "kl": recon.new_zeros(()),

@@ -1,14 +1,18 @@
 """The MVAE's loss: per-modality Gaussian NLL of the complete target, weighted by 1/D_m and
-summed, plus a KL weight times KL(q(z|x) || N(0, I)). Averaged over the batch."""
+summed, plus a KL weight times KL(q(z|x) || N(0, I)). Averaged over the batch. And the fit
+of a learned output variance to detached residuals, for the models trained on squared error."""
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import torch
 
 from pipeline import layout
-from pipeline.models.base import ModelOutput
+
+if TYPE_CHECKING:  # base.py imports this module
+    from pipeline.models.base import ModelOutput
 
 
 def gaussian_nll(mean, log_var, target):
@@ -42,3 +46,9 @@ def mvae_loss(out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta
     kl = kl_standard_normal(out.z_mean, out.z_log_var) if out.z_mean is not None else recon.new_zeros(())
     total = recon + kl_weight * kl if kl_weight else recon
     return total, {"recon": recon.detach(), "kl": kl.detach(), **{f"nll_{m}": v.detach() for m, v in parts.items()}}
+
+
+def residual_variance_nll(sq: torch.Tensor, log_var: torch.Tensor) -> torch.Tensor:
+    """Elementwise Gaussian NLL (without its constant) of the squared residuals ``sq``, detached:
+    it fits ``log_var`` to the residuals and never pulls on the mean."""
+    return 0.5 * (sq.detach() * torch.exp(-log_var) + log_var)

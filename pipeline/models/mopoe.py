@@ -16,11 +16,9 @@ import itertools
 from dataclasses import dataclass
 
 import torch
-from torch import nn
 
-from pipeline.models.base import ModelOutput
+from pipeline.models.base import Model, ModelOutput
 from pipeline.models.experts import BLOCKS, Experts, ExpertsConfig, product_of_experts
-from pipeline.models.losses import mvae_loss
 
 _PAIRS_PER_CHUNK = 65536  # (row, subset) pairs decoded at once at inference
 
@@ -46,12 +44,12 @@ def sample_subsets(present: torch.Tensor, generator=None) -> torch.Tensor:
     return chosen
 
 
-class MoPoE(nn.Module):
+class MoPoE(Model):
     name = "mopoe"
+    config_class = MoPoEConfig
 
     def __init__(self, config: MoPoEConfig | None = None):
-        super().__init__()
-        self.config = config or MoPoEConfig()
+        super().__init__(config)
         self.experts = Experts(self.config)
         self.register_buffer("subsets", all_subsets(len(BLOCKS)), persistent=False)
 
@@ -59,10 +57,7 @@ class MoPoE(nn.Module):
         mu, log_var, present = self.experts.encode(x)
         if self.training:
             z_mean, z_log_var = product_of_experts(mu, log_var, sample_subsets(present))
-            z = z_mean
-            if self.config.sample_latent:
-                z = z_mean + torch.randn_like(z_mean) * torch.exp(0.5 * z_log_var)
-            mean, out_log_var = self.experts.decode(z)
+            mean, out_log_var = self.experts.decode(self.latent(z_mean, z_log_var))
             return ModelOutput(mean, out_log_var, z_mean, z_log_var)
         return self._mixture(mu, log_var, present)
 
@@ -87,6 +82,3 @@ class MoPoE(nn.Module):
             z_mean.index_add_(0, r, w * zm)
         var = (second - mean ** 2).clamp_min(self.config.variance_floor)
         return ModelOutput(mean, torch.log(var), z_mean, None)
-
-    def loss(self, out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta: float):
-        return mvae_loss(out, target, kl_weight, nll_beta)

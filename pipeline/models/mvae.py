@@ -18,24 +18,20 @@ import torch.nn.functional as F
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelConfig, ModelOutput
-from pipeline.models.losses import mvae_loss
-
-ACTIVATIONS = {"relu": nn.ReLU, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU, "tanh": nn.Tanh}
+from pipeline.models.base import Model, ModelConfig, ModelOutput, activation
 
 
 @dataclass(frozen=True)
 class MVAEConfig(ModelConfig):
-    # per-modality hidden sizes, in layout.MODALITIES order (q, v, p, s, u)
-    encoder_hidden: dict = field(default_factory=lambda: {
-        "q": [40, 20], "v": [40, 20], "p": [10, 5], "s": [10, 5], "u": [40, 20]})
+    # per-modality sizes, in layout.MODALITIES order (q, v, p, s, u), as the authors': by the
+    # modality's width d (8 or 2 columns), encoders 5d-2.5d (40-20, 10-5), decoders 5d-d (40-8, 10-2)
+    encoder_hidden: dict = field(default_factory=lambda: layout.per_modality(lambda d: [5 * d, 5 * d // 2]))
     shared_encoder: list = field(default_factory=lambda: [100])
     latent: int = 28
     shared_decoder: list = field(default_factory=lambda: [100, 70])
-    # the last shared-decoder layer is sliced into these widths, one per modality
-    decoder_slices: dict = field(default_factory=lambda: {"q": 20, "v": 20, "p": 5, "s": 5, "u": 20})
-    decoder_hidden: dict = field(default_factory=lambda: {
-        "q": [40, 8], "v": [40, 8], "p": [10, 2], "s": [10, 2], "u": [40, 8]})
+    # the last shared-decoder layer is sliced into these widths, one per modality: 2.5d (20, 5)
+    decoder_slices: dict = field(default_factory=lambda: layout.per_modality(lambda d: 5 * d // 2))
+    decoder_hidden: dict = field(default_factory=lambda: layout.per_modality(lambda d: [5 * d, d]))
     activation: str = "relu"
     # the floor the authors add to the variance: log(exp(a) + 1e-4)
     variance_floor: float = 1e-4
@@ -84,16 +80,15 @@ def _check_init(init: str) -> None:
         raise ValueError(f"init must be 'authors' or 'torch', not {init!r}")
 
 
-class MVAE(nn.Module):
+class MVAE(Model):
     name = "mvae"
+    config_class = MVAEConfig
 
     def __init__(self, config: MVAEConfig | None = None):
-        super().__init__()
-        self.config = c = config or MVAEConfig()
+        super().__init__(config)
+        c = self.config
         _check_init(c.init)
-        if c.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}, not {c.activation!r}")
-        act = ACTIVATIONS[c.activation]
+        act = activation(c.activation)
         mods = layout.MODALITIES
         dims = [layout.MODALITY_DIMS[m] for m in mods]
         for name in ("encoder_hidden", "decoder_hidden"):
@@ -124,20 +119,10 @@ class MVAE(nn.Module):
         last = [c.decoder_hidden[m][-1] for m in mods]
         self.x_mean = BlockLinear(last, dims, c.init)
         self.x_var = BlockLinear(last, dims, c.init)
-        self.register_buffer("log_floor", torch.log(torch.tensor(c.variance_floor)))
-
-    def _log_var(self, a):
-        return torch.logaddexp(a, self.log_floor)  # log(exp(a) + floor)
+        self.register_log_floor(c.variance_floor)
 
     def forward(self, x: torch.Tensor) -> ModelOutput:
         h = self.shared_encoder(self.encoders(x))
-        z_mean, z_log_var = self.z_mean(h), self._log_var(self.z_var(h))
-        z = z_mean
-        if self.training and self.config.sample_latent:
-            z = z_mean + torch.randn_like(z_mean) * torch.exp(0.5 * z_log_var)
-        h = self.decoders(self.shared_decoder(z))
-        return ModelOutput(self.x_mean(h), self._log_var(self.x_var(h)), z_mean, z_log_var)
-
-    def loss(self, out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta: float):
-        """(total, parts for logging): what the training loop minimises."""
-        return mvae_loss(out, target, kl_weight, nll_beta)
+        z_mean, z_log_var = self.z_mean(h), self.floored_log_var(self.z_var(h))
+        h = self.decoders(self.shared_decoder(self.latent(z_mean, z_log_var)))
+        return ModelOutput(self.x_mean(h), self.floored_log_var(self.x_var(h)), z_mean, z_log_var)

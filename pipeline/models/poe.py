@@ -13,11 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
-from torch import nn
 
-from pipeline.models.base import ModelOutput
+from pipeline.models.base import Model, ModelOutput
 from pipeline.models.experts import Experts, ExpertsConfig, product_of_experts
-from pipeline.models.losses import mvae_loss
 
 
 @dataclass(frozen=True)
@@ -25,22 +23,16 @@ class PoEConfig(ExpertsConfig):
     pass
 
 
-class PoE(nn.Module):
+class PoE(Model):
     name = "poe"
+    config_class = PoEConfig
 
     def __init__(self, config: PoEConfig | None = None):
-        super().__init__()
-        self.config = config or PoEConfig()
+        super().__init__(config)
         self.experts = Experts(self.config)
 
     def forward(self, x: torch.Tensor) -> ModelOutput:
         mu, log_var, present = self.experts.encode(x)
         z_mean, z_log_var = product_of_experts(mu, log_var, present)
-        z = z_mean
-        if self.training and self.config.sample_latent:
-            z = z_mean + torch.randn_like(z_mean) * torch.exp(0.5 * z_log_var)
-        mean, out_log_var = self.experts.decode(z)
+        mean, out_log_var = self.experts.decode(self.latent(z_mean, z_log_var))
         return ModelOutput(mean, out_log_var, z_mean, z_log_var)
-
-    def loss(self, out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta: float):
-        return mvae_loss(out, target, kl_weight, nll_beta)

@@ -17,9 +17,7 @@ import torch
 from torch import nn
 
 from pipeline import layout
-from pipeline.models.base import ModelConfig, ModelOutput
-from pipeline.models.losses import mvae_loss
-from pipeline.models.mvae import ACTIVATIONS
+from pipeline.models.base import Model, ModelConfig, ModelOutput, activation
 
 
 @dataclass(frozen=True)
@@ -40,34 +38,27 @@ def mlp(sizes: list[int], act) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
-class VAE(nn.Module):
+class VAE(Model):
     name = "vae"
+    config_class = VAEConfig
 
     def __init__(self, config: VAEConfig | None = None):
-        super().__init__()
-        self.config = c = config or VAEConfig()
-        if c.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}, not {c.activation!r}")
+        super().__init__(config)
+        c = self.config
+        act = activation(c.activation)
         if not c.encoder or not c.decoder or c.latent < 1:
             raise ValueError("encoder and decoder need at least one layer, latent at least one unit")
-        act = ACTIVATIONS[c.activation]
         self.encoder = mlp([layout.DIM, *c.encoder], act)
         self.z_mean = nn.Linear(c.encoder[-1], c.latent)
         self.z_var = nn.Linear(c.encoder[-1], c.latent)
         self.decoder = mlp([c.latent, *c.decoder], act)
         self.x_mean = nn.Linear(c.decoder[-1], layout.DIM)
         self.x_var = nn.Linear(c.decoder[-1], layout.DIM)
-        self.register_buffer("log_floor", torch.log(torch.tensor(c.variance_floor)))
+        self.register_log_floor(c.variance_floor)
 
     def forward(self, x: torch.Tensor) -> ModelOutput:
         h = self.encoder(x)
         z_mean = self.z_mean(h)
-        z_log_var = torch.logaddexp(self.z_var(h), self.log_floor)
-        z = z_mean
-        if self.training and self.config.sample_latent:
-            z = z_mean + torch.randn_like(z_mean) * torch.exp(0.5 * z_log_var)
-        h = self.decoder(z)
-        return ModelOutput(self.x_mean(h), torch.logaddexp(self.x_var(h), self.log_floor), z_mean, z_log_var)
-
-    def loss(self, out: ModelOutput, target: torch.Tensor, kl_weight: float, nll_beta: float):
-        return mvae_loss(out, target, kl_weight, nll_beta)
+        z_log_var = self.floored_log_var(self.z_var(h))
+        h = self.decoder(self.latent(z_mean, z_log_var))
+        return ModelOutput(self.x_mean(h), self.floored_log_var(self.x_var(h)), z_mean, z_log_var)

@@ -29,8 +29,8 @@ def batch(n=64, seed=0):
 
 @pytest.mark.parametrize("name", BASELINES)
 def test_registered_with_its_name(name):
-    cls, _ = MODELS[name]
-    assert cls.name == name
+    cls = MODELS[name]
+    assert cls.name == name and isinstance(cls(), cls) and isinstance(cls().config, cls.config_class)
 
 
 @pytest.mark.parametrize("name", BASELINES)
