@@ -17,32 +17,20 @@ class TinyConfig(ModelConfig):
     width: int = 3
 
 
-def test_a_model_class_without_name_is_refused():
-    with pytest.raises(TypeError, match="NoName needs its own class attribute `name`"):
-        class NoName(Model):
-            config_class = TinyConfig
-
-            def forward(self, x):
-                return ModelOutput(x, x)
+def _forward(self, x):
+    return ModelOutput(x, x)
 
 
-def test_a_model_class_without_config_class_is_refused():
-    with pytest.raises(TypeError, match="NoConfig needs its own class attribute `config_class`"):
-        class NoConfig(Model):
-            name = "no_config"
-
-            def forward(self, x):
-                return ModelOutput(x, x)
-
-
-def test_a_config_class_that_is_not_a_model_config_dataclass_is_refused():
-    with pytest.raises(TypeError, match="config_class"):
-        class PlainDict(Model):
-            name = "plain_dict"
-            config_class = dict
-
-            def forward(self, x):
-                return ModelOutput(x, x)
+@pytest.mark.parametrize("attrs, missing", [
+    ({"config_class": TinyConfig}, "Bad needs its own class attribute `name`"),
+    ({"name": "", "config_class": TinyConfig}, "`name`"),
+    ({"name": "bad"}, "Bad needs its own class attribute `config_class`"),
+    ({"name": "bad", "config_class": dict}, "`config_class`, a ModelConfig dataclass"),  # not a ModelConfig
+    ({"name": "bad", "config_class": ModelConfig}, "`config_class`"),  # not a dataclass
+])
+def test_a_model_class_without_name_or_config_class_is_refused(attrs, missing):
+    with pytest.raises(TypeError, match=missing):
+        type("Bad", (Model,), {**attrs, "forward": _forward})
 
 
 def test_a_subclass_does_not_inherit_its_parents_name():
