@@ -26,7 +26,7 @@ from pipeline.control.loop import ModelController
 from pipeline.control.plant import Plant
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.models import load_checkpoint
-from pipeline.models.inference import frozen
+from pipeline.models.inference import NumpyModel
 from pipeline.perception.config import TrackConfig
 from pipeline.simulation.cameras import EYES
 
@@ -45,7 +45,7 @@ def main() -> None:
     kin = Kinematics(scene_config(babble), plant.limits)
     cfg = ImitateConfig()
     model, _ = load_checkpoint(args.model)
-    ctrl = ModelController(frozen(model), Normalisation.load(args.normalisation),
+    ctrl = ModelController(NumpyModel(model, frozen=True), Normalisation.load(args.normalisation),
                            layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", plant.controls)
     cart = CartesianController(kin, plant.eyes, cfg, 1 / babble.sample_rate, plant.dt_control)
     goal = plant.place(START + np.array([-6.0, 4.0, 6.0, 10.0])).v

@@ -37,8 +37,8 @@ from pipeline.dataset.prepare import run as prepare  # noqa: E402
 from pipeline.evaluation.evaluate import row_sets  # noqa: E402
 from pipeline.evaluation.metrics import SCORES, score_all  # noqa: E402
 from pipeline.models import build_model  # noqa: E402
-from pipeline.models.inference import frozen  # noqa: E402
-from pipeline.training.loop import fit, predictor  # noqa: E402
+from pipeline.models.inference import NumpyModel  # noqa: E402
+from pipeline.training.loop import fit  # noqa: E402
 
 
 def median_seconds(f, x, calls: int) -> float:
@@ -92,7 +92,7 @@ def main() -> int:
             clock["train"] += now - clock["mark"]
             if clock["train"] >= clock["next"] or epoch + 1 == prm.train.epochs:
                 grid.append((clock["train"], epoch + 1,
-                             np.array(list(score_all(predictor(model), test, masks).values()))))
+                             np.array(list(score_all(NumpyModel(model).mean, test, masks).values()))))
                 clock["next"] += args.every
             clock["mark"] = time.perf_counter()  # scoring is not training time
 
@@ -120,7 +120,8 @@ def main() -> int:
     torch.set_num_threads(1)
     one = torch.as_tensor(test[:1])
     batch = torch.as_tensor(np.resize(test, (1000, test.shape[1])))
-    for label, f in (("eager", model), ("frozen TorchScript", frozen(model))):
+    # the frozen graph as NumpyModel(frozen=True) runs it (tensors in, without its numpy ends)
+    for label, f in (("eager", model), ("frozen TorchScript", NumpyModel(model, frozen=True).graph)):
         print(f"latency ({label}), 1 sample: median {median_seconds(f, one, 1000) * 1e6:.1f} us over 1000 calls "
               "(target <= 100 us)")
         print(f"latency ({label}), 1000 samples at once: median {median_seconds(f, batch, 20) * 1e3:.2f} ms over 20 calls")

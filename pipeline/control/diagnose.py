@@ -43,7 +43,7 @@ from pipeline.dataset.tables import read_complete, read_table
 from pipeline.errors import PipelineError
 from pipeline.io import write_json
 from pipeline.models import load_checkpoint
-from pipeline.models.inference import frozen
+from pipeline.models.inference import NumpyModel
 from pipeline.perception import centre, config as track_config
 
 log = logging.getLogger(__name__)
@@ -111,9 +111,8 @@ def _quartiles(s, e) -> list:
 def offline(net, norm, mask, test_path, kin: Kinematics, sample_period: float) -> dict:
     x, _, _ = read_complete(test_path)
     phys = norm.denormalise(x)
-    with torch.no_grad():
-        mean, _ = net(torch.from_numpy(np.ascontiguousarray(layout.apply_mask(x, mask), dtype=np.float32)))
-    y = norm.denormalise(mean.numpy())
+    mean, _ = net(layout.apply_mask(x, mask))
+    y = norm.denormalise(mean)
     b = layout.BLOCKS
     q_prev, u_true, u_hat = phys[:, b["q_prev"].slice], phys[:, b["u_prev"].slice], y[:, b["u_prev"].slice]
     dv = phys[:, b["v_t"].slice] - phys[:, b["v_prev"].slice]
@@ -192,7 +191,7 @@ def main(argv=None) -> int:
     traj, _ = read_table(args.trajectories, ["target", "controller", "step", "status", *TV, *V], "imitation trajectories")
     norm = Normalisation.load(args.normalisation)
     model, _ = load_checkpoint(args.model)
-    net = frozen(model)
+    net = NumpyModel(model, frozen=True)
     track = track_config.from_params(prm.raw, prm.source)
     _, frames_meta = F.read(args.frames)
     plant = Plant(babble, track, centre.from_frames_meta(frames_meta, track.point, args.frames))

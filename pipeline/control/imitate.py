@@ -33,7 +33,7 @@ from pipeline.dataset.tables import read_complete, write_table
 from pipeline.errors import ParamError
 from pipeline.io import write_json
 from pipeline.models import load_checkpoint
-from pipeline.models.inference import frozen
+from pipeline.models.inference import NumpyModel
 from pipeline.perception import centre, config as track_config
 
 log = logging.getLogger(__name__)
@@ -111,7 +111,7 @@ def run(args) -> int:
 
     norm = Normalisation.load(args.normalisation)
     model, payload = load_checkpoint(args.model)
-    net = frozen(model)
+    net = NumpyModel(model, frozen=True)
     frames, frames_meta = F.read(args.frames)
     _, test_samples, _ = read_complete(args.test)
     test_samples = np.asarray(test_samples, np.int64)

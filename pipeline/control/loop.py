@@ -17,7 +17,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import torch
 
 from pipeline import layout
 from pipeline.control.plant import Observation, Plant, in_image
@@ -40,7 +39,7 @@ class ModelController:
     name = "model"
 
     def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0):
-        self.net = net  # frozen: N x 28 tensor -> (mean, log_var)
+        self.net = net  # NumpyModel (frozen): N x 28 rows -> (mean, log_var)
         self.norm = norm
         self.mask = np.asarray(mask, bool)
         self.command = command
@@ -63,9 +62,8 @@ class ModelController:
     def commands(self, q_prev, v_prev, v_target) -> dict[str, np.ndarray]:
         row = self.input_row(q_prev, v_prev, v_target)
         self.last_input = row
-        with torch.no_grad():
-            mean, _ = self.net(torch.from_numpy(row[None]))
-        out = self.norm.denormalise(mean.numpy()[0])
+        mean, _ = self.net(row[None])
+        out = self.norm.denormalise(mean[0])
         return {"u_prev": out[layout.BLOCKS["u_prev"].slice], "u_t": out[layout.BLOCKS["u_t"].slice]}
 
     def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):

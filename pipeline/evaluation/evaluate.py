@@ -21,7 +21,7 @@ from pipeline.evaluation import self_prediction
 from pipeline.evaluation.metrics import SCORES, predict_cases, score_all, summarise
 from pipeline.io import write_json, write_text
 from pipeline.models import load_checkpoint
-from pipeline.training.loop import predictor
+from pipeline.models.inference import NumpyModel
 
 log = logging.getLogger(__name__)
 
@@ -167,7 +167,7 @@ def score_checkpoints(paths, rows: np.ndarray, sets: dict, masks: dict, norm) ->
     for path in paths:
         model, payload = load_checkpoint(path)
         seeds.append(payload.get("seed"))
-        predict = predictor(model)
+        predict = NumpyModel(model).mean
         for set_name, idx in sets.items():
             preds = predict_cases(predict, rows[idx], masks)
             for name, value in score_all(predict, rows[idx], masks, preds).items():

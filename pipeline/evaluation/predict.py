@@ -32,6 +32,7 @@ from pipeline.errors import DataError
 from pipeline.evaluation.metrics import mse_percent
 from pipeline.io import write_json
 from pipeline.models import load_checkpoint
+from pipeline.models.inference import NumpyModel
 from pipeline.perception.observed import read_observed
 
 log = logging.getLogger(__name__)
@@ -136,17 +137,6 @@ def observed_sequence(name: str, df: pd.DataFrame, norm: Normalisation, mask: np
     rows = layout.apply_mask(rows, mask)
     keep = seen
     return Sequence(name, samples[keep], v[keep], samples[k], rows)
-
-
-def model_fn(model: torch.nn.Module):
-    model.eval()
-
-    def run(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        with torch.no_grad():
-            out = model(torch.as_tensor(np.asarray(x, dtype=np.float32)))
-        return out.mean.numpy(), out.log_var.numpy()
-
-    return run
 
 
 def rollout(fn, inputs: np.ndarray, steps: int, shift_mask: np.ndarray):
@@ -285,7 +275,7 @@ def run(args) -> int:
     log.info("predict params: %s; model %s", cfg, args.model)
     norm = Normalisation.load(args.normalisation)
     model, payload = load_checkpoint(args.model)
-    fn = model_fn(model)
+    fn = NumpyModel(model)
     in_mask, shift_mask = prm.case_masks[cfg.input_case], prm.case_masks[cfg.shift_case]
     rows, samples, meta = tables.read_complete(args.test)
     if not meta.get("sequential"):

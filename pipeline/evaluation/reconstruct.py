@@ -7,7 +7,6 @@ import io
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from pipeline import layout
 from pipeline.dataset.matfile import check_rows, load_mat
@@ -15,6 +14,7 @@ from pipeline.errors import DataError
 from pipeline.dataset.tables import check_kinds
 from pipeline.io import atomic_path, check_input, check_output, read_text
 from pipeline.models import load_checkpoint
+from pipeline.models.inference import NumpyModel
 
 
 def add_arguments(parser) -> None:
@@ -89,19 +89,13 @@ def _read_parquet(path: Path) -> np.ndarray:
     return table.select(list(layout.CHANNELS)).to_pandas().to_numpy(dtype=np.float64)
 
 
-def reconstruct(model, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    with torch.no_grad():
-        out = model(torch.as_tensor(rows))
-    return out.mean.numpy(), out.log_var.numpy()
-
-
 def run(args) -> int:
     out = check_output(args.output)
     if out.suffix != ".npz":
         raise DataError(out, "the output must end in .npz")
     rows = load_rows(args.input)
     model, _ = load_checkpoint(args.checkpoint)
-    mean, log_var = reconstruct(model, rows)
+    mean, log_var = NumpyModel(model)(rows)
     with atomic_path(out) as tmp:
         with open(tmp, "wb") as f:
             np.savez(f, mean=mean.astype(np.float32), log_var=log_var.astype(np.float32))

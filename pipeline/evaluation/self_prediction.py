@@ -17,6 +17,7 @@ from pipeline.dataset.normalisation import Normalisation
 from pipeline.evaluation import predict
 from pipeline.evaluation.metrics import summarise
 from pipeline.models import load_checkpoint
+from pipeline.models.inference import NumpyModel
 
 # the [-1, 1] scale as it is: the pixel figures of `predict` become figures on that scale
 UNIT_SCALE = Normalisation(np.full(layout.DIM, -1.0), np.full(layout.DIM, 1.0), layout.UNITS)
@@ -33,7 +34,7 @@ def of_model(prm, model, rows: np.ndarray, row_numbers: np.ndarray) -> dict:
     cfg = predict.config_from(prm)
     masks = prm.case_masks
     seq = predict.own_sequence(rows, np.asarray(row_numbers, dtype=np.int64), masks[cfg.input_case])
-    metrics, _, _ = predict.predict_source(predict.model_fn(model), seq, cfg, masks[cfg.shift_case], UNIT_SCALE)
+    metrics, _, _ = predict.predict_source(NumpyModel(model), seq, cfg, masks[cfg.shift_case], UNIT_SCALE)
     out = {"starts": metrics["starts"], "one_step": _trim(metrics["one_step"]),
            "baselines": {"one_step": {k: _trim(v) for k, v in metrics["one_step"]["baselines"].items()}},
            "multi_step": {}}

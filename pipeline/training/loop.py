@@ -32,20 +32,6 @@ def drop_inputs(xb: torch.Tensor, p: float, gen: torch.Generator) -> torch.Tenso
     return torch.where(drop, torch.zeros_like(xb), xb)
 
 
-def predictor(model: torch.nn.Module) -> Callable[[np.ndarray], np.ndarray]:
-    """Masked rows (numpy) -> predicted mean rows, from the latent mean (no sampling)."""
-
-    def predict(x: np.ndarray) -> np.ndarray:
-        was = model.training
-        model.eval()
-        with torch.no_grad():
-            out = model(torch.as_tensor(np.asarray(x, dtype=np.float32))).mean.numpy()
-        model.train(was)
-        return out
-
-    return predict
-
-
 def noise_per_row(cfg: Train, cases: np.ndarray | None, n: int) -> torch.Tensor:
     """The input noise's std for each training row (N x 1): ``input_noise``, or the row's
     case's entry of ``input_noise_cases``."""

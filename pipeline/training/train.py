@@ -20,7 +20,8 @@ from pipeline.dataset import tables
 from pipeline.errors import DataError
 from pipeline.evaluation.metrics import score_all
 from pipeline.models import build_model, save_checkpoint
-from pipeline.training.loop import fit, predictor
+from pipeline.models.inference import NumpyModel
+from pipeline.training.loop import fit
 
 log = logging.getLogger(__name__)
 _progress = None  # shared epoch counter, set in each worker
@@ -75,7 +76,7 @@ def train_one(seed: int, params_path: str, train_path: str, test_path: str, out:
                 live.log_metric(f"train/{k}", logs[k])
             last = epoch + 1 == prm.train.epochs
             if (epoch + 1) % prm.train.eval_every == 0 or last:
-                for name, value in score_all(predictor(model), test, masks).items():
+                for name, value in score_all(NumpyModel(model).mean, test, masks).items():
                     live.log_metric(f"heldout/{name}", value)
             live.next_step()
             if _progress is not None:
@@ -84,7 +85,7 @@ def train_one(seed: int, params_path: str, train_path: str, test_path: str, out:
 
         logs = fit(model, inputs, targets, prm.train, seed, on_epoch, source=prm.source, cases=names)
     seconds = time.perf_counter() - t0
-    scores = score_all(predictor(model), test, masks)
+    scores = score_all(NumpyModel(model).mean, test, masks)
     save_checkpoint(out, model, {
         "seed": seed, "params": prm.raw, "train_cases": prm.train_cases,
         "final_loss": logs["loss"], "train_seconds": seconds, "heldout": scores})

@@ -34,7 +34,7 @@ from pipeline.dataset.build import config_from, pairs
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.prepare import augment
 from pipeline.models import build_model
-from pipeline.models.inference import frozen
+from pipeline.models.inference import NumpyModel
 from pipeline.params import Train
 from pipeline.perception.config import TrackConfig
 from pipeline.simulation.cameras import EYES
@@ -147,7 +147,7 @@ def steering_model(plant, babble):
     inputs, targets, _ = augment(norm.normalise(y), {n: prm.case_masks[n] for n in prm.train_cases})
     model = build_model(prm.model, prm.source, seed=0)
     fit(model, inputs, targets, dataclasses.replace(prm.train, **STEER_TRAIN), seed=0)
-    return frozen(model), norm
+    return NumpyModel(model, frozen=True), norm
 
 
 @pytest.fixture(scope="session")
@@ -172,4 +172,4 @@ def small_model(plant, babbled):
     torch.manual_seed(0)
     model = build_model({"name": "mvae", "activation": "elu", "sample_latent": False}, seed=0)
     fit(model, inputs, targets, Train(epochs=60, batch_size=64, lr=3e-3), seed=0)
-    return model, frozen(model), norm, y
+    return model, NumpyModel(model, frozen=True), norm, y

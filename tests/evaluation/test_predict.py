@@ -13,6 +13,7 @@ from pipeline.errors import DataError
 from pipeline.evaluation import predict as PR
 from pipeline.models import build_model, save_checkpoint
 from pipeline.models.base import ModelOutput
+from pipeline.models.inference import NumpyModel
 from pipeline.perception import observed as OBS
 from tests.conftest import ROOT
 
@@ -52,7 +53,7 @@ def test_rollout_is_exact_for_a_model_that_knows_the_motion_and_hold_is_not():
     rows, samples = straight_line()
     seq = PR.own_sequence(rows, samples, VISION)
     cfg = PR.PredictConfig(horizons=(1, 5, 10))
-    metrics, one, multi = PR.predict_source(PR.model_fn(ConstantVelocity()), seq, cfg, PREVIOUS, unit_norm())
+    metrics, one, multi = PR.predict_source(NumpyModel(ConstantVelocity()), seq, cfg, PREVIOUS, unit_norm())
     for h in ("1", "5", "10"):
         assert metrics["multi_step"][h]["mse_percent"] == pytest.approx(0.0, abs=1e-9)
         # holding still is wrong by h steps of motion: mean((h d)^2) / 4 * 100
@@ -77,7 +78,7 @@ def test_rollout_feeds_back_only_the_shift_case_blocks_and_clips_them():
             return ModelOutput(out.mean * 10, out.log_var)  # far outside [-1, 1]
 
     rows, samples = straight_line(6)
-    PR.rollout(PR.model_fn(Spy()), layout.apply_mask(rows, VISION), 3, PREVIOUS)
+    PR.rollout(NumpyModel(Spy()), layout.apply_mask(rows, VISION), 3, PREVIOUS)
     assert np.array_equal(seen[0].numpy() != layout.MISSING, np.broadcast_to(VISION, seen[0].shape))
     for x in seen[1:]:
         x = x.numpy()
@@ -167,7 +168,7 @@ def test_params_are_checked(tmp_path):
 def test_within_swing_keeps_only_rollouts_that_stay_in_the_starting_cycle():
     rows, samples = straight_line(30)
     seq = PR.own_sequence(rows, samples, VISION)
-    _, _, multi = PR.predict_source(PR.model_fn(ConstantVelocity()), seq, PR.PredictConfig(horizons=(1, 5)),
+    _, _, multi = PR.predict_source(NumpyModel(ConstantVelocity()), seq, PR.PredictConfig(horizons=(1, 5)),
                                     PREVIOUS, unit_norm())
     cycle = pd.Series(np.arange(40) // 4, index=np.arange(40))  # swings of 4 samples
     w = PR.within_swing(multi, cycle, unit_norm())
@@ -197,7 +198,7 @@ def noisy_line(n, sigma, seed):
 def test_the_std_scale_fitted_on_training_pairs_gives_68_percent_on_new_ones(tmp_path):
     # constant velocity on a noisy line errs by n_{k+1} - 2 n_k + n_{k-1}: std sqrt(6) sigma,
     # where the model says 0.01; sigma = 0.01 -> the scale is sqrt(6)
-    fn = PR.model_fn(ConstantVelocity())
+    fn = NumpyModel(ConstantVelocity())
     write_training(tmp_path / "train.parquet", noisy_line(3000, 0.01, seed=1)[0])
     seq = PR.training_sequence(tmp_path / "train.parquet", VISION)
     assert len(seq.starts) == 2999 and np.all(np.diff(seq.samples) > 0)  # re-chained into one run

@@ -32,7 +32,8 @@ from pipeline import params as P  # noqa: E402
 from pipeline.dataset import tables  # noqa: E402
 from pipeline.evaluation.metrics import score_all  # noqa: E402
 from pipeline.models import build_model  # noqa: E402
-from pipeline.training.loop import fit, predictor  # noqa: E402
+from pipeline.models.inference import NumpyModel  # noqa: E402
+from pipeline.training.loop import fit  # noqa: E402
 
 MODELS = ("mvae", "vae", "vae_aug", "droniou", "droniou_aug", "ffnets", "ffnets_mean", "poe", "mopoe")
 
@@ -59,7 +60,7 @@ def fastest_score(prm: P.Params, test) -> float:
     best = float("inf")
     for _ in range(3):
         t0 = time.process_time()
-        score_all(predictor(model), test, prm.case_masks)
+        score_all(NumpyModel(model).mean, test, prm.case_masks)
         best = min(best, time.process_time() - t0)
     return best
 
