@@ -148,7 +148,7 @@ observe:
   seed: 0
   agents: [piano_human, free_motion]
   piano_human:           # a person's right arm (simulation/assets/human_arm.urdf) across the keyboard
-    melody: [64, 62, 60, 62, 64, 64, 64, 62, 62, 62, 64, 64]  # MIDI notes asked (E D C D E E E D D D E E): the keys the robot pressed in its babbling
+    melody: [62, 60, 62, 60, 62, 62, 62, 60, 60, 60, 62, 62]  # MIDI notes asked (D C D C D D D C C C D D): the two keys the robot pressed in its babbling
     note_period: 5.0     # s per note: move, wait, press, hold, release, pause
     move_time: 1.5       # s from one key's hover point to the next
     press_time: 1.25     # s down, and again up (the robot's presses take a cycle of 2.5 s)

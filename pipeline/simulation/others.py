@@ -172,7 +172,7 @@ class Waypoints:
 
 @dataclass(frozen=True)
 class PianoHumanConfig:
-    melody: tuple[int, ...] = (64, 62, 60, 62, 64, 64, 64, 62, 62, 62, 64, 64)  # MIDI notes asked
+    melody: tuple[int, ...] = (62, 60, 62, 60, 62, 62, 62, 60, 60, 60, 62, 62)  # MIDI notes asked
     note_period: float = 5.0  # s from one note's start to the next
     move_time: float = 1.5  # s to move from one key's hover point to the next
     press_time: float = 1.25  # s down, and again up
