@@ -44,6 +44,7 @@ stages:
       - pipeline/capture/record.py
       - pipeline/capture/mcap_io.py
       - pipeline/capture/render_worker.py
+      - pipeline/capture/agents
       - pipeline/simulation
       - pipeline/layout.py
       - pipeline/params.py

@@ -108,8 +108,9 @@ def test_every_unit_has_its_place_in_the_order():
 
 
 def test_the_graph_is_read_from_every_kind_of_import():
-    # module level (evaluate -> training.loop), inside a function (report.stage -> models)
-    assert "training" in GRAPH["evaluation"] and "models" in GRAPH["report"]
+    # module level (evaluate -> models), inside a function (report.stage -> models)
+    assert any("pipeline/evaluation/evaluate.py" in w for w in GRAPH["evaluation"]["models"])
+    assert "models" in GRAPH["report"]
     assert any("pipeline/report/stage.py" in w for w in GRAPH["report"]["models"])
 
 
