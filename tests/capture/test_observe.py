@@ -29,7 +29,7 @@ observe:
   seed: {seed}
   agents: [piano_human, free_motion]
   piano_human:
-    melody: [64, 60, 67]
+    melody: [64, 62, 67]  # keys 2, 1, 4: their press points (REFERENCE) are on the keys; key 0's is beside the keyboard, where a press does not reach the note-on depth
     note_period: 3.2
     move_time: 1.0
     press_time: 0.5
@@ -39,7 +39,7 @@ observe:
   free_motion:
     duration: 6.0
 """
-MELODY = [64, 60, 67]
+MELODY = [64, 62, 67]
 PER_SAMPLE = ("/camera/left/image", "/camera/right/image", "/camera/left/calibration",
               "/camera/right/calibration", "/piano/keys", "/ground_truth/hand")
 
@@ -361,7 +361,7 @@ def test_stage_without_the_babbling_reference_names_it(tmp_path, capsys):
     # a reference without the melody's keys: the key is named
     ref = write_reference(tmp_path / "b.mcap", points={2: REFERENCE[2]})
     assert main(["observe", "--params", str(params), "--out-dir", str(tmp_path / "o"), "--babbling", str(ref)]) == 2
-    assert "never pressed key 0" in capsys.readouterr().err
+    assert "never pressed key 1" in capsys.readouterr().err
     # free_motion alone on its workspace path needs the babbling's hand positions: named
     free = write_params(tmp_path / "f.yaml", extra="").read_text().replace("[piano_human, free_motion]", "[free_motion]")
     (tmp_path / "f.yaml").write_text(free.replace("duration: 6.0", "duration: 0.5"))
@@ -400,5 +400,5 @@ def test_samples_cover_the_demonstration():
     assert ob.samples_of("piano_human", cfg, babble) == int(cfg.piano_human.duration() * 4) + 1
     assert ob.samples_of("free_motion", cfg, babble) == 361
     assert 60 <= cfg.piano_human.duration() <= 120 and 6 <= len(cfg.piano_human.melody) <= 14
-    assert len(set(cfg.piano_human.melody)) >= 3 and set(cfg.piano_human.melody) <= set(piano.notes())
+    assert len(set(cfg.piano_human.melody)) >= 2 and set(cfg.piano_human.melody) <= set(piano.notes())  # the paper: two keys
     assert dataclasses.asdict(cfg)["agents"] == ob.AGENTS
