@@ -730,6 +730,7 @@ stages:
       - reports/metrics/imitation.json
       - reports/metrics/tracking.json
       - pipeline/headline.py
+      - pipeline/layout.py
       - pipeline/provenance.py
       - pipeline/io.py
       - pipeline/errors.py

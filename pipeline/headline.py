@@ -26,11 +26,11 @@ from pathlib import Path
 
 from pipeline.errors import DataError
 from pipeline.io import field, write_json
+from pipeline.layout import MODALITIES
 from pipeline.provenance import versions
 
 log = logging.getLogger(__name__)
 
-MODALITIES = ("q", "v", "p", "s", "u")
 TABLE4 = {"forward": "forward_model", "inverse": "inverse_model", "imitation": "imitation"}
 DIGITS = 4
 

@@ -33,6 +33,9 @@ TABLE4_NAMES: dict[str, str] = {
     "ffnets": "independent forward and inverse models",
 }
 
+# Table 3's row labels of the modalities
+TABLE3_LABELS: dict[str, str] = {"q": "Joint pos.", "v": "Vision", "p": "Touch", "s": "Sound", "u": "Motor c."}
+
 # Table 3 (accuracy summary): per task and measure, (MSE%, the error in units the paper gives
 # beside it). Reconstruction rows repeat Table 2's medians; the Cartesian baseline's imitation
 # is Section 4.4's text.

@@ -91,7 +91,7 @@ def markdown(result: dict) -> str:
                   "**Table 2: reconstruction** (input: complete / vision only; scored on each modality)", "",
                   "| modality | complete (ours) | complete (paper) | vision only (ours) | vision only (paper) |",
                   "|---|---|---|---|---|"]
-        for m in ("q", "v", "p", "s", "u"):
+        for m in layout.MODALITIES:
             c, v = f"reconstruction_complete.{m}", f"reconstruction_partial.{m}"
             lines.append(f"| {m} | {fmt(block['summary'][c])} | {by_name[c].paper:.2f} | "
                          f"{fmt(block['summary'][v])} | {by_name[v].paper:.2f} |")

@@ -22,11 +22,11 @@ from pathlib import Path
 from pipeline.errors import DataError
 from pipeline.io import field, read_json, write_json, write_text
 from pipeline.paper import TABLE3 as PAPER  # the paper's Table 3: (MSE%, the unit figure it gives)
+from pipeline.paper import TABLE3_LABELS as MODALITY_NAMES  # its row labels
 from pipeline.capture.agents import check_name
 
 log = logging.getLogger(__name__)
 
-MODALITY_NAMES = {"q": "Joint pos.", "v": "Vision", "p": "Touch", "s": "Sound", "u": "Motor c."}
 
 # the paper's others' rows (Table 3), by observed agent (pipeline/capture/agents); any other agent
 # scored gets a row of its own, with no paper number
