@@ -13,17 +13,30 @@ babble:
     shoulder_roll: 0.5
     shoulder_yaw: 0.5
     elbow: 1.0           # flexed
-  reach: [0.55, 1.0]     # out_and_back: an outward cycle's share of the way from home to the box's far end
+  reach:                 # out_and_back: an outward cycle's share of the way from home to the box's far end
+  - 0.55
+  - 1.0
   joint_limits:          # deg, babbling range: commands are clipped to it; +-10 deg about the start pose (the robot's ~19 deg per joint)
-    shoulder_pitch: [-45.0, -25.0]
-    shoulder_roll: [25.0, 45.0]
-    shoulder_yaw: [-10.0, 10.0]
-    elbow: [40.0, 60.0]
+    shoulder_pitch:
+    - -45.0
+    - -25.0
+    shoulder_roll:
+    - 25.0
+    - 45.0
+    shoulder_yaw:
+    - -10.0
+    - 10.0
+    elbow:
+    - 40.0
+    - 60.0
   eye_tilt: 25.0         # deg down from the head's gaze
   eye_version: 15.0      # deg to the robot's right
   near_plane: 0.05       # m, past the head shell
   far_plane: 3.0         # m
-  keyboard_position: [-0.33, 0.32, 0.027]  # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
+  keyboard_position:                       # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
+  - -0.33
+  - 0.32
+  - 0.027
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
   image_format: png      # png or jpeg
   jpeg_quality: 90
@@ -34,16 +47,36 @@ babble:
 # augmentation (`dvc exp run -S cases.imitation.train=false`).
 cases:
   complete:
-    present: [q_t, q_prev, v_t, v_prev, p_t, p_prev, s_t, s_prev, u_t, u_prev]
+    present:
+    - q_t
+    - q_prev
+    - v_t
+    - v_prev
+    - p_t
+    - p_prev
+    - s_t
+    - s_prev
+    - u_t
+    - u_prev
     train: true
   previous_only:
-    present: [q_prev, v_prev, p_prev, s_prev, u_prev]
+    present:
+    - q_prev
+    - v_prev
+    - p_prev
+    - s_prev
+    - u_prev
     train: true
   imitation:
-    present: [q_prev, v_t, v_prev]
+    present:
+    - q_prev
+    - v_t
+    - v_prev
     train: true
   vision_only:
-    present: [v_t, v_prev]
+    present:
+    - v_t
+    - v_prev
     train: true
 
 model:
@@ -53,9 +86,10 @@ model:
   init: torch            # the authors: a narrow uniform
 
 train:
-  seeds: [0]
+  seeds:
+  - 0
   jobs: 1
-  epochs: 600
+  epochs: 800
   batch_size: 256
   lr: 0.002
   lr_schedule: cosine
@@ -69,7 +103,9 @@ train:
   eval_every: 50
 
 evaluate:
-  window: [100, 1100]
+  window:
+  - 100
+  - 1100
 
 # --- track: hand tracking and the frames table (pipeline/perception/config.py) ----------
 track:
@@ -104,11 +140,15 @@ dataset:
   gap: 4                 # samples dropped between a training and a test pair (no shared or adjacent sample)
   highest_note: 76       # s = note / highest_note (the authors': 72, their highest note); our keyboard tops at E5 = 76
   drop_edge: false       # true: also drop pairs whose hand touches an image border
-  cases: null            # augmentation cases; null = every case with train: true
+  cases:                 # augmentation cases; null = every case with train: true
 
 # --- predict: own and others' visual trajectories from vision only (pipeline/evaluation/predict.py)
 predict:
-  horizons: [1, 10, 20, 50]   # steps ahead scored (open loop: the reconstruction fed back as t-1)
+  horizons:                   # steps ahead scored (open loop: the reconstruction fed back as t-1)
+  - 1
+  - 10
+  - 20
+  - 50
   input_case: vision_only     # seen at the start: v_t, v_prev
   shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills
   calibrate: true             # scale the predicted std per v channel to 68 % coverage of the one-step errors on the training pairs (docs/departures.md)
@@ -132,23 +172,46 @@ imitate:
 
 # --- report: rerun recordings, figures and the report page (pipeline/report/config.py) ---
 report:
-  reconstruction_cases: [complete, vision_only]  # reconstruction.rrd and figure: input cases drawn
-  figure_rows: [0, 160]  # reconstruction figure: test rows [start, stop) (the first contiguous run)
+  reconstruction_cases:                          # reconstruction.rrd and figure: input cases drawn
+  - complete
+  - vision_only
+  figure_rows:           # reconstruction figure: test rows [start, stop) (the first contiguous run)
+  - 0
+  - 160
   tracking_samples: 200  # tracking.rrd: the first N samples' stereo images
   jpeg_quality: 80       # tracking.rrd: images re-encoded as JPEG
   multi_step_every: 1    # prediction.rrd: every n-th rollout start logged
   multi_step_start: 0    # multi-step figure: which rollout of the self source
   dpi: 110
-  arm_links: [r_shoulder_3, r_elbow_1, r_forearm, r_wrist_1, r_hand]  # imitation.rrd: links drawn in 3D
+  arm_links:                                                          # imitation.rrd: links drawn in 3D
+  - r_shoulder_3
+  - r_elbow_1
+  - r_forearm
+  - r_wrist_1
+  - r_hand
   meshes: true           # false: axes per link instead of its visual mesh
 
 # --- observe: other agents seen through the robot's eyes (pipeline/capture/observe.py) ---
 # Scene (eyes, renderer, image format, rates, keyboard) from babble:; the robot's arm rests out of view.
 observe:
   seed: 0
-  agents: [piano_human, free_motion]
+  agents:
+  - piano_human
+  - free_motion
   piano_human:           # a person's right arm (simulation/assets/human_arm.urdf) across the keyboard
-    melody: [62, 60, 62, 60, 62, 62, 62, 60, 60, 60, 62, 62]  # MIDI notes asked (D C D C D D D C C C D D): the two keys the robot pressed in its babbling
+    melody:                                                   # MIDI notes asked (D C D C D D D C C C D D): the two keys the robot pressed in its babbling
+    - 62
+    - 60
+    - 62
+    - 60
+    - 62
+    - 62
+    - 62
+    - 60
+    - 60
+    - 60
+    - 62
+    - 62
     note_period: 5.0     # s per note: move, wait, press, hold, release, pause
     move_time: 1.5       # s from one key's hover point to the next
     press_time: 1.25     # s down, and again up (the robot's presses take a cycle of 2.5 s)
@@ -158,33 +221,61 @@ observe:
     jitter: 0.01         # m, per note: hover height; press point along the key (half)
     lead_in: 3.0         # s
     lead_out: 3.0        # s
-    shoulder_position: [-0.73, 0.26, 0.38]  # m, world: the person's right shoulder
-    rest_position: [-0.28, 0.25, 0.07]      # m, world: the fingertip before and after, above the melody's keys (in the robot's workspace)
-    pitch_range_deg: [-10.0, 40.0]  # the hand's pitch allowed at a press (knuckles below horizontal)
-    yaw_range_deg: [-20.0, 20.0]    # the hand's turn about the vertical allowed (0: fingers towards the robot)
+    shoulder_position:                      # m, world: the person's right shoulder
+    - -0.73
+    - 0.26
+    - 0.38
+    rest_position:                          # m, world: the fingertip before and after, above the melody's keys (in the robot's workspace)
+    - -0.28
+    - 0.25
+    - 0.07
+    pitch_range_deg:                # the hand's pitch allowed at a press (knuckles below horizontal)
+    - -10.0
+    - 40.0
+    yaw_range_deg:                  # the hand's turn about the vertical allowed (0: fingers towards the robot)
+    - -20.0
+    - 20.0
     reference_press: 0.9 # share of key travel (a key sounds past 0.9): where the robot's hand was while its presses sounded = the hand-centre targets
     key_margin: 0.012    # m: the fingertip stays this far inside the key's ends
-    reference_offset: [0.0, 0.0, 0.005]  # m, added to the robot's press points: the glove's tracked point then images as the robot hand's (docs/observation.md)
+    reference_offset:                    # m, added to the robot's press points: the glove's tracked point then images as the robot hand's (docs/observation.md)
+    - 0.0
+    - 0.0
+    - 0.005
   free_motion:           # a gloved hand (simulation/assets/glove.urdf) moving in the air
     duration: 90.0       # s
     path: workspace      # reaches between the robot's babbled hand positions (--babbling); sines: the path about centre below
-    reach_distance: [0.06, 0.20]    # m from one waypoint to the next (workspace)
+    reach_distance:                 # m from one waypoint to the next (workspace)
+    - 0.06
+    - 0.20
     reach_speed: 0.03    # m/s, a reach's mean speed (minimum jerk: peaks at 1.9 x), about the robot's own hand's (workspace)
-    pause: [0.0, 1.5]    # s still at a waypoint (workspace)
+    pause:               # s still at a waypoint (workspace)
+    - 0.0
+    - 1.5
     workspace_tolerance: 0.02       # m: each straight reach stays this close to babbled positions (workspace)
-    centre: [-0.43, 0.15, 0.17]     # m, world: the middle of the path (sines)
-    amplitude: [0.14, 0.20, 0.10]   # m, largest excursion per axis (sines)
+    centre:                         # m, world: the middle of the path (sines)
+    - -0.43
+    - 0.15
+    - 0.17
+    amplitude:                      # m, largest excursion per axis (sines)
+    - 0.14
+    - 0.20
+    - 0.10
     components: 3        # sines per axis, and per turn angle
     min_frequency: 0.02  # Hz
     max_frequency: 0.10  # Hz
-    turn_deg: [30.0, 20.0, 35.0]    # yaw, pitch, roll excursions of the hand
+    turn_deg:                       # yaw, pitch, roll excursions of the hand
 
 # --- comparison: the paper's Table 4 models on the simulated data (docs/comparison.md) -------
 # Each model's recipe is its params file of the real-data study (studies/icub2019/comparison);
 # this is the main pipeline's cheap schedule. The full study (ten seeds, the recipes' epochs):
 # studies/sim_comparison/run.sh (its own params.yaml: comparison).
+    - 30.0
+    - 20.0
+    - 35.0
 comparison:
-  seeds: [0, 1]          # the full study: 0-9
+  seeds:                 # the full study: 0-9
+  - 0
+  - 1
   jobs: 2                # seeds trained at once
   epochs_scale: 0.125    # x each recipe's epochs (the full study: 1)
-  eval_every: null       # held-out scores in dvclive at the last epoch only
+  eval_every:            # held-out scores in dvclive at the last epoch only
