@@ -74,12 +74,26 @@ def _scale(babbling: dict | None, kind: str):
 def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", ""), babbling=None) -> list[dict]:
     """The table's rows: task, measure, paper (MSE%, units), ours (MSE%, units), the baselines
     beside ours and those ours loses to, and whether the row is on the paper's scale."""
-    out = []
+    t = _Table(babbling)
+    rec_src, pred_src, imi_src = sources
+    _reconstruction_rows(t, reconstruction, rec_src)
+    _self_rows(t, prediction, pred_src)
+    _others_rows(t, prediction, pred_src)
+    _imitation_rows(t, imitation)
+    return t.rows
 
-    def add(task, measure, paper, ours, units="", versus=None, baselines=None, scale="v"):
+
+class _Table:
+    """The rows so far, and the verdicts of each row added (the babbling's statistics set the scale)."""
+
+    def __init__(self, babbling):
+        self.babbling = babbling
+        self.rows: list[dict] = []
+
+    def add(self, task, measure, paper, ours, units="", versus=None, baselines=None, scale="v") -> dict:
         baselines = baselines or {}
         loses = [k for k, b in baselines.items() if ours is not None and b["mse_percent"] < ours]
-        matches, checked = _scale(babbling, scale)
+        matches, checked = _scale(self.babbling, scale)
         if ours is None:
             verdict = "not run"
         elif matches is False:
@@ -90,80 +104,95 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
             verdict = "scale not checked"
         else:
             verdict = "yes" if ours <= paper[0] else "no"
-        out.append({"task": task, "measure": measure, "paper": paper[0], "paper_units": paper[1],
-                    "ours": ours, "ours_units": units, "versus": versus, "baselines": baselines,
-                    "loses_to": loses, "scale_matches": matches, "scale_statistics": checked,
-                    "paper_verdict": verdict})
+        self.rows.append({"task": task, "measure": measure, "paper": paper[0], "paper_units": paper[1],
+                          "ours": ours, "ours_units": units, "versus": versus, "baselines": baselines,
+                          "loses_to": loses, "scale_matches": matches, "scale_statistics": checked,
+                          "paper_verdict": verdict})
+        return self.rows[-1]
 
-    rec_src, pred_src, imi_src = sources
+
+def _calibration(row: dict, scored: dict) -> None:
+    if scored.get("within_1std"):
+        row["within_1std"] = scored["within_1std"]
+        row["within_1std_uncalibrated"] = scored.get("within_1std_uncalibrated")
+
+
+def _reconstruction_rows(t: _Table, reconstruction, src) -> None:
     for tag, task in (("reconstruction_complete", "Reconstruction"),
                       ("reconstruction_partial", "Reconstruction from partial data (vision only)")):
         for m, name in MODALITY_NAMES.items():
             if reconstruction is None:
-                add(task, name, PAPER[tag][m], None, scale=m)
+                t.add(task, name, PAPER[tag][m], None, scale=m)
                 continue
-            block = field(reconstruction, rec_src, "scores/all")
-            score = field(block, rec_src, "summary").get(f"{tag}.{m}")
+            block = field(reconstruction, src, "scores/all")
+            score = field(block, src, "summary").get(f"{tag}.{m}")
             if score is None:
-                raise DataError(rec_src, f"no score '{tag}.{m}' in scores.all.summary", column=f"{tag}.{m}")
-            ours = score["median"]
+                raise DataError(src, f"no score '{tag}.{m}' in scores.all.summary", column=f"{tag}.{m}")
             units = ""
             phys = block.get("physical", {}).get(f"{tag.split('_')[1]}.{m}")
             if phys:
                 units = f"{phys['mae']:.2f} {phys['unit']} (MAE)"
-            add(task, name, PAPER[tag][m], ours, units, scale=m)
+            t.add(task, name, PAPER[tag][m], score["median"], units, scale=m)
 
-    task = "Prediction of self motion"
+
+def _self_rows(t: _Table, prediction, src) -> None:
+    task, paper = "Prediction of self motion", PAPER["prediction_self"]
     if prediction is None:
-        add(task, "Single step", PAPER["prediction_self"]["one_step"], None, scale="prediction")
-        add(task, "Multi-step (50 steps)", PAPER["prediction_self"]["multi_step_50"], None, scale="prediction")
-    else:
-        one = field(prediction, pred_src, "self/one_step")
-        add(task, "Single step", PAPER["prediction_self"]["one_step"], one["mse_percent"],
-            f"{one['px_mean']:.1f} px", baselines=_baselines(one.get("baselines")), scale="prediction")
-        if one.get("within_1std"):
-            out[-1]["within_1std"] = one["within_1std"]
-            out[-1]["within_1std_uncalibrated"] = one.get("within_1std_uncalibrated")
-        steps = field(prediction, pred_src, "self/multi_step")
-        scored = [k for k, v in steps.items() if v.get("mse_percent") is not None]
-        if not scored:
-            raise DataError(pred_src, "self.multi_step has no horizon with scored rows", column="self.multi_step")
-        h = max(scored, key=int)  # the longest horizon that the test runs were long enough for
-        m = steps[h]
-        add(task, f"Multi-step ({h} steps: mean over steps 1-{h}; at step {h})",
-            PAPER["prediction_self"]["multi_step_50"], m["mean_to"]["mse_percent"],
-            f"{m['mean_to']['px_mean']:.1f} px; at step {h}: {m['mse_percent']:.2f} % ({m['px_mean']:.1f} px)",
-            baselines=_baselines(m.get("baselines")), scale="prediction")
-        if out[-1]["baselines"]:  # the baselines are scored at step h: compare them with ours at step h
-            out[-1]["loses_to"] = [k for k, b in out[-1]["baselines"].items() if b["mse_percent"] < m["mse_percent"]]
+        t.add(task, "Single step", paper["one_step"], None, scale="prediction")
+        t.add(task, "Multi-step (50 steps)", paper["multi_step_50"], None, scale="prediction")
+        return
+    one = field(prediction, src, "self/one_step")
+    row = t.add(task, "Single step", paper["one_step"], one["mse_percent"], f"{one['px_mean']:.1f} px",
+                baselines=_baselines(one.get("baselines")), scale="prediction")
+    _calibration(row, one)
+    steps = field(prediction, src, "self/multi_step")
+    scored = [k for k, v in steps.items() if v.get("mse_percent") is not None]
+    if not scored:
+        raise DataError(src, "self.multi_step has no horizon with scored rows", column="self.multi_step")
+    h = max(scored, key=int)  # the longest horizon that the test runs were long enough for
+    m = steps[h]
+    row = t.add(task, f"Multi-step ({h} steps: mean over steps 1-{h}; at step {h})", paper["multi_step_50"],
+                m["mean_to"]["mse_percent"],
+                f"{m['mean_to']['px_mean']:.1f} px; at step {h}: {m['mse_percent']:.2f} % ({m['px_mean']:.1f} px)",
+                baselines=_baselines(m.get("baselines")), scale="prediction")
+    if row["baselines"]:  # the baselines are scored at step h: compare them with ours at step h
+        row["loses_to"] = [k for k, b in row["baselines"].items() if b["mse_percent"] < m["mse_percent"]]
+
+
+def _others_rows(t: _Table, prediction, src) -> None:
     task = "Prediction of others' motion"
     scored = {} if prediction is None else prediction.get("others", {})
     for name in scored:  # an agent the registry does not know: named, never dropped
-        check_name(name, pred_src, "observe.agents")
+        check_name(name, src, "observe.agents")
     for name in [*OTHERS_LABELS, *sorted(set(scored) - set(OTHERS_LABELS))]:  # the paper's rows, then the rest
         label, other = OTHERS_LABELS.get(name, name.replace("_", " ")), scored.get(name)
+        paper = PAPER["prediction_others"].get(name, NO_PAPER)
         if other is None:
-            add(task, label, PAPER["prediction_others"].get(name, NO_PAPER), None, scale="prediction")
-        else:
-            units = f"{other['one_step']['px_mean']:.1f} px"
-            outside = (other.get("outside_babbled_range") or {}).get("share")
-            if outside is not None:
-                units += f"; {100 * outside:.1f} % of samples outside the babbled range"
-            add(task, label, PAPER["prediction_others"].get(name, NO_PAPER), other["one_step"]["mse_percent"],
-                units, baselines=_baselines(other["one_step"].get("baselines")), scale="prediction")
-            out[-1]["outside_babbled_range"] = outside
-            if other["one_step"].get("within_1std"):
-                out[-1]["within_1std"] = other["one_step"]["within_1std"]
-                out[-1]["within_1std_uncalibrated"] = other["one_step"].get("within_1std_uncalibrated")
+            t.add(task, label, paper, None, scale="prediction")
+            continue
+        units = f"{other['one_step']['px_mean']:.1f} px"
+        outside = (other.get("outside_babbled_range") or {}).get("share")
+        if outside is not None:
+            units += f"; {100 * outside:.1f} % of samples outside the babbled range"
+        row = t.add(task, label, paper, other["one_step"]["mse_percent"], units,
+                    baselines=_baselines(other["one_step"].get("baselines")), scale="prediction")
+        row["outside_babbled_range"] = outside
+        _calibration(row, other["one_step"])
+
+
+IMITATION_ROWS = (("babbling", "model", "Motor babbling targets", "babbling"),
+                  ("piano_human", "model", "Playing keys (piano-human demonstration)", "piano_human"),
+                  ("babbling", "cartesian", "Motor babbling targets, Cartesian baseline", "babbling_cartesian"))
+
+
+def _imitation_rows(t: _Table, imitation) -> None:
     task = "Imitation"
-    for target, controller, label, paper in (
-            ("babbling", "model", "Motor babbling targets", "babbling"),
-            ("piano_human", "model", "Playing keys (piano-human demonstration)", "piano_human"),
-            ("babbling", "cartesian", "Motor babbling targets, Cartesian baseline", "babbling_cartesian")):
+    for target, controller, label, paper in IMITATION_ROWS:
         res = None if imitation is None else imitation.get("targets", {}).get(target, {}).get(controller)
         if res is None or res.get("mse_percent") is None:
-            add(task, label, PAPER["imitation"][paper], None, scale="imitation")
+            t.add(task, label, PAPER["imitation"][paper], None, scale="imitation")
             continue
+        runs = imitation["targets"][target]
         units = f"{res['px_mean']:.1f} px"
         notes = res.get("notes")
         if notes:
@@ -172,20 +201,17 @@ def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", 
                       f"({len(notes['played'])} played, {len(notes['demonstrated'])} demonstrated)")
         versus, beside = None, {}
         if controller == "cartesian":  # a baseline: what counts is that the model's loop beats it
-            model = imitation["targets"][target].get("model") or {}
-            versus = model.get("mse_percent")
+            versus = (runs.get("model") or {}).get("mse_percent")
         else:  # the model's row: every other controller on the same targets beside it
-            beside = {k: {"mse_percent": v["mse_percent"], "px_mean": v.get("px_mean")}
-                      for k, v in imitation["targets"][target].items()
+            beside = {k: {"mse_percent": v["mse_percent"], "px_mean": v.get("px_mean")} for k, v in runs.items()
                       if k != controller and isinstance(v, dict) and v.get("mse_percent") is not None}
-        add(task, label, PAPER["imitation"][paper], res["mse_percent"], units, versus, beside, scale="imitation")
-        for k, v in imitation["targets"][target].items():  # keys hit by the baselines too
+        row = t.add(task, label, PAPER["imitation"][paper], res["mse_percent"], units, versus, beside, scale="imitation")
+        for k, v in runs.items():  # keys hit by the baselines too
             if k != controller and isinstance(v, dict) and (v.get("notes") or {}).get("recall") is not None \
-                    and k in out[-1]["baselines"]:
-                out[-1]["baselines"][k]["keys_recall"] = v["notes"]["recall"]
+                    and k in row["baselines"]:
+                row["baselines"][k]["keys_recall"] = v["notes"]["recall"]
         if notes:  # the paper's robot hit the keys demonstrated: that is part of the cell
-            out[-1]["keys_recall"] = notes.get("recall")
-    return out
+            row["keys_recall"] = notes.get("recall")
 
 
 def _name(key: str) -> str:
