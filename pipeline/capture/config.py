@@ -88,7 +88,15 @@ def _multiple(key: str, fast: float, slow: float, slow_key: str) -> None:
 def from_dict(raw) -> BabbleConfig:
     """The section validated: its keys and types by the generic validator, then the ranges."""
     d = dataclasses.asdict(P.from_dict(BabbleConfig, raw, SECTION))
+    out = _numbers(d)
+    out.update(_choices(d))
+    out.update(_shape(d))
+    out["joint_limits"] = _joint_limits(d["joint_limits"])
+    return BabbleConfig(**out)
 
+
+def _numbers(d: dict) -> dict:
+    """The scalar settings in range, and consistent with each other."""
     out = {
         "seed": _number("seed", d["seed"], integer=True, lo=0),
         "samples": _number("samples", d["samples"], integer=True, lo=1),
@@ -112,40 +120,46 @@ def from_dict(raw) -> BabbleConfig:
     if out["u_max"] > limit:
         raise ParamError(f"{SECTION}.u_max", f"{out['u_max']} deg/s is above the joints' speed limit "
                          f"({limit} deg/s)")
+    return out
 
+
+def _choices(d: dict) -> dict:
+    """The named options: sine, pattern, image format, the render worker."""
     if d["sine"] not in SINES:
         raise ParamError(f"{SECTION}.sine", f"expected one of {sorted(SINES)}, got {d['sine']!r}")
-    out["sine"] = d["sine"]
     if d["pattern"] not in PATTERNS:
         raise ParamError(f"{SECTION}.pattern", f"expected one of {list(PATTERNS)}, got {d['pattern']!r}")
-    out["pattern"] = d["pattern"]
-    if out["pattern"] == "out_and_back" and out["sine"] != "half":
+    if d["pattern"] == "out_and_back" and d["sine"] != "half":
         raise ParamError(f"{SECTION}.pattern", "out_and_back needs sine: half (a full sine comes back within "
-                         f"its cycle), got sine: {out['sine']}")
+                         f"its cycle), got sine: {d['sine']}")
+    if d["image_format"] not in ("png", "jpeg"):
+        raise ParamError(f"{SECTION}.image_format", f"expected 'png' or 'jpeg', got {d['image_format']!r}")
+    if not isinstance(d["parallel_render"], bool):
+        raise ParamError(f"{SECTION}.parallel_render", f"expected true or false, got {d['parallel_render']!r}")
+    return {k: d[k] for k in ("sine", "pattern", "image_format", "parallel_render")}
+
+
+def _shape(d: dict) -> dict:
+    """The home posture, the outward reach and the keyboard's place."""
     home = d["home"]
     if not isinstance(home, dict) or set(home) != set(JOINTS):
         raise ParamError(f"{SECTION}.home", f"expected a mapping of every joint {list(JOINTS)} to a fraction "
                          f"of its box in [0, 1], got {home!r}")
-    out["home"] = {j: _number(f"home.{j}", home[j], lo=0.0, hi=1.0) for j in JOINTS}
     reach = d["reach"]
     if not isinstance(reach, (list, tuple)) or len(reach) != 2:
         raise ParamError(f"{SECTION}.reach", f"expected [low, high], shares in [0, 1], got {reach!r}")
-    out["reach"] = tuple(_number(f"reach[{i}]", v, lo=0.0, hi=1.0) for i, v in enumerate(reach))
-    if out["reach"][0] > out["reach"][1]:
-        raise ParamError(f"{SECTION}.reach", f"low ({out['reach'][0]}) must not be above high ({out['reach'][1]})")
-    if d["image_format"] not in ("png", "jpeg"):
-        raise ParamError(f"{SECTION}.image_format", f"expected 'png' or 'jpeg', got {d['image_format']!r}")
-    out["image_format"] = d["image_format"]
-    if not isinstance(d["parallel_render"], bool):
-        raise ParamError(f"{SECTION}.parallel_render", f"expected true or false, got {d['parallel_render']!r}")
-    out["parallel_render"] = d["parallel_render"]
-
+    reach = tuple(_number(f"reach[{i}]", v, lo=0.0, hi=1.0) for i, v in enumerate(reach))
+    if reach[0] > reach[1]:
+        raise ParamError(f"{SECTION}.reach", f"low ({reach[0]}) must not be above high ({reach[1]})")
     kp = d["keyboard_position"]
     if not isinstance(kp, (list, tuple)) or len(kp) != 3:
         raise ParamError(f"{SECTION}.keyboard_position", f"expected [x, y, z] in metres, got {kp!r}")
-    out["keyboard_position"] = tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp))
+    return {"home": {j: _number(f"home.{j}", home[j], lo=0.0, hi=1.0) for j in JOINTS}, "reach": reach,
+            "keyboard_position": tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp))}
 
-    lims = d["joint_limits"]
+
+def _joint_limits(lims) -> dict:
+    """Every joint's [low, high] box, inside the model's range and around the start pose."""
     if not isinstance(lims, dict):
         raise ParamError(f"{SECTION}.joint_limits", f"expected a mapping joint -> [low, high], got {lims!r}")
     model = urdf_arm_limits_deg()
@@ -169,8 +183,7 @@ def from_dict(raw) -> BabbleConfig:
         if not lo <= START_DEG[j] <= hi:
             raise ParamError(f"{SECTION}.{key}", f"must contain the start pose ({START_DEG[j]} deg)")
         checked[j] = (lo, hi)
-    out["joint_limits"] = checked
-    return BabbleConfig(**out)
+    return checked
 
 
 def load(path) -> BabbleConfig:
