@@ -34,7 +34,7 @@ from tqdm import tqdm
 
 from pipeline.capture import config as babble_config, mcap_io
 from pipeline.capture.config import BabbleConfig
-from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, ns, scene_config, versions,
+from pipeline.capture.record import (CLOCK, camera_metadata, keyboard_metadata, ns, scene_config, step_sample, versions,
                                      Frames, write_cameras, write_ground_truth, write_keys,
                                      write_midi)
 from pipeline.capture.render_worker import snapshot
@@ -174,12 +174,8 @@ def capture(agent: str, cfg: ObserveConfig, babble: BabbleConfig, stream, progre
             state, keys = actor.view_state()
             sounding = actor.sounding()
             shot = snapshot(view, state, keys, babble.image_format, babble.jpeg_quality)
-            midi = []
-            if k < n - 1:  # the recording ends at the last sample
-                for _ in range(babble.controls_per_sample):
-                    actor.command(actor.time)
-                    for _ in range(babble.steps_per_control):
-                        midi.extend(actor.step())
+            midi = [] if k == n - 1 else step_sample(  # the recording ends at the last sample
+                babble.controls_per_sample, babble.steps_per_control, lambda c: actor.command(actor.time), actor.step)
             write_cameras(rec, babble, view.eyes, t_ns, shot)
             frames.write(rec, t_ns, robot_rest_joints())
             write_keys(rec, t_ns, keys, sounding)

@@ -63,6 +63,16 @@ class CaptureStats:
     seconds: float = 0.0
     render_seconds: float = 0.0  # s the main process spent rendering or waiting for images
 
+    def count(self, shot: dict, skin: dict, sounding: list, cmd: dict, midi: list) -> None:
+        """One sample recorded."""
+        self.samples += 1
+        gt = shot["ground_truth"]
+        self.both_in_view += bool(gt["left"][3] and gt["right"][3])
+        self.touch += bool(skin["touch"])
+        self.sound += bool(sounding)
+        self.clipped += bool(any(cmd["clipped"]))
+        self.note_ons += sum(ev.kind == "note_on" for ev in midi)
+
     def shares(self) -> dict[str, float]:
         n = max(self.samples, 1)
         return {"both_in_view": self.both_in_view / n, "touch": self.touch / n,
@@ -202,6 +212,58 @@ def _write_sample(rec, cfg, eyes, frames: Frames, t_ns, state, shot) -> None:
     write_ground_truth(rec, eyes, t_ns, shot)
 
 
+def step_sample(controls: int, steps: int, control, step) -> list:
+    """One sample's physics, shared by the babbling and the observations: ``controls`` control
+    updates (``control(c)`` sends the c-th command), each followed by ``steps`` physics steps
+    (``step()`` returns their MIDI events). The MIDI events of the sample."""
+    midi = []
+    for c in range(controls):
+        control(c)
+        for _ in range(steps):
+            midi.extend(step())
+    return midi
+
+
+class _Commands:
+    """The babbling's commands, clipped to the joint box and the speed limit, and what
+    /motor_commands records of each sample's first."""
+
+    def __init__(self, cfg: BabbleConfig, scene: Scene):
+        self.cfg, self.scene = cfg, scene
+        self.babbler = Babbler.for_config(cfg, np.random.default_rng(cfg.seed))
+        self.limits = np.array([cfg.joint_limits[j] for j in JOINTS], dtype=float)
+        self.dt = 1.0 / cfg.control_rate
+        self.speed_limit = min(SPEED_LIMIT_DEG_S.values())
+        self.clip_counts = np.zeros(len(JOINTS), dtype=int)
+        self.control = 0  # control updates sent so far
+        self.first: dict | None = None  # the sample's first command, as recorded
+
+    def compute(self, c: int, q) -> np.ndarray:
+        tc = self.control * self.dt
+        qc = q if c == 0 else self.scene.arm_state()[0]
+        raw = self.babbler.command(tc, qc)
+        u, clipped = clip_to_limits(raw, qc, self.limits, self.dt, self.speed_limit)
+        self.clip_counts += clipped
+        if c == 0:
+            cl = self.cfg.cycle_length
+            self.first = {"velocity_deg_s": [round(float(x), 6) for x in u],
+                          "babble_deg_s": [round(float(x), 6) for x in raw],
+                          "clipped": [bool(x) for x in clipped],
+                          "cycle": int(np.floor(tc / cl + 1e-9)), "phase": round(float((tc % cl) / cl), 6)}
+        return u
+
+    def send(self, c: int, q) -> None:
+        self.scene.set_arm_velocity(self.compute(c, q))
+        self.control += 1
+
+    def recorded(self) -> dict:
+        """The sample's first command with the control updates clipped since the last sample."""
+        cmd = self.first
+        cmd["clipped_controls"] = self.clip_counts.tolist()
+        self.clip_counts[:] = 0
+        return cmd
+
+
 def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> CaptureStats:
     """Run the babbling and write the recording to an open binary ``stream``.
 
@@ -210,68 +272,37 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
     """
     stats = CaptureStats()
     start = time.perf_counter()
-    rng = np.random.default_rng(cfg.seed)
-    babbler = Babbler.for_config(cfg, rng)
-    limits = np.array([cfg.joint_limits[j] for j in JOINTS], dtype=float)
-    dt_control = 1.0 / cfg.control_rate
-    speed_limit = min(SPEED_LIMIT_DEG_S.values())
     scene = Scene(scene_config(cfg))
+    commands = _Commands(cfg, scene)
     renderer = make_renderer(scene_config(cfg), cfg.image_format, cfg.jpeg_quality, cfg.parallel_render)
     try:
         rec = mcap_io.Recording(stream)
         frames = Frames(renderer.eyes)
         _write_static(rec, cfg, renderer.eyes, frames)
-        clip_counts = np.zeros(len(JOINTS), dtype=int)
-        control = 0  # control updates so far
         for k in range(cfg.samples):
-            t = scene.time
-            t_ns = ns(t)
+            t_ns = ns(scene.time)
             joints, keys = scene.view_state()
             t0 = time.perf_counter()
             renderer.submit(joints, keys)  # a worker renders while we step the physics below
             stats.render_seconds += time.perf_counter() - t0
-
             q, v = scene.arm_state()
             # the arm's and the wrist's states, for /joint_states (MEASURED_JOINTS order)
             measured = p.getJointStates(scene.robot.id, scene.mirrored, physicsClientId=scene.physics)
             skin = scene.skin.read()
             sounding = [n for n, on in zip(scene.piano.notes, scene.piano.sounding) if on]
-            midi = []
-            cmd = None
-            for c in range(cfg.controls_per_sample):
-                tc = control * dt_control
-                qc = q if c == 0 else scene.arm_state()[0]
-                raw = babbler.command(tc, qc)
-                u, clipped = clip_to_limits(raw, qc, limits, dt_control, speed_limit)
-                clip_counts += clipped
-                if c == 0:
-                    cmd = {"velocity_deg_s": [round(float(x), 6) for x in u],
-                           "babble_deg_s": [round(float(x), 6) for x in raw],
-                           "clipped": [bool(x) for x in clipped],
-                           "cycle": int(np.floor(tc / cfg.cycle_length + 1e-9)),
-                           "phase": round(float((tc % cfg.cycle_length) / cfg.cycle_length), 6)}
-                if k == cfg.samples - 1:
-                    break  # the recording ends at the last sample: nothing is logged after it
-                scene.set_arm_velocity(u)
-                control += 1
-                for _ in range(cfg.steps_per_control):
-                    midi.extend(scene.step())
-            cmd["clipped_controls"] = clip_counts.tolist()
-            clip_counts[:] = 0
-
+            if k == cfg.samples - 1:  # the recording ends at the last sample: its command is not sent
+                commands.compute(0, q)
+                midi = []
+            else:
+                midi = step_sample(cfg.controls_per_sample, cfg.steps_per_control,
+                                   lambda c: commands.send(c, q), scene.step)
+            cmd = commands.recorded()
             t0 = time.perf_counter()
             shot = renderer.result()
             stats.render_seconds += time.perf_counter() - t0
             _write_sample(rec, cfg, renderer.eyes, frames, t_ns, (q, v, joints, measured, cmd, skin, keys, sounding), shot)
             write_midi(rec, midi, cfg.physics_rate)
-
-            stats.samples += 1
-            gt = shot["ground_truth"]
-            stats.both_in_view += bool(gt["left"][3] and gt["right"][3])
-            stats.touch += bool(skin["touch"])
-            stats.sound += bool(sounding)
-            stats.clipped += bool(any(cmd["clipped"]))
-            stats.note_ons += sum(ev.kind == "note_on" for ev in midi)
+            stats.count(shot, skin, sounding, cmd, midi)
             if progress is not None:
                 progress(1)
             if on_sample is not None:
