@@ -40,6 +40,7 @@ from pipeline.perception import centre, config as track_config
 log = logging.getLogger(__name__)
 
 PAPER = paper.IMITATION  # Table 3's imitation rows, MSE% on the 4 v dims
+TRAJECTORY_UNITS = {"time": "s", "target.v": "px", "v": "px", "v_true": "px", "q": "deg", "u": "deg/s"}
 
 
 def add_arguments(parser) -> None:
@@ -313,8 +314,9 @@ def tables(args, cfg: ImitateConfig, results: dict) -> tuple[pd.DataFrame, pd.Da
 
 def write(args, metrics: dict, traj: pd.DataFrame, notes: pd.DataFrame, meta: dict) -> Path:
     out = Path(args.out_dir)
-    write_table(out / "trajectories.parquet", traj, meta)
-    write_table(out / "notes.parquet", notes, {**meta, "kind": "imitation_notes"})
+    write_table(out / "trajectories.parquet", traj, meta, TRAJECTORY_UNITS)
+    write_table(out / "notes.parquet", notes, {**meta, "kind": "imitation_notes"},
+                {"time": "s", "note": "midi", "velocity": "midi velocity (1-127)"})
     write_json(args.metrics, metrics)
     return out
 

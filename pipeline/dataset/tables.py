@@ -36,8 +36,30 @@ TRAJECTORY = ["target", "controller", "step", "time", *named("target.v", layout.
               *named("v_true", layout.VISION), *named("q", layout.JOINTS), *named("u", layout.JOINTS), "status"]
 
 
-def write_table(path, df: pd.DataFrame, meta: dict) -> None:
-    """A parquet file with ``meta`` in its schema's metadata (key ``pipeline``), atomically."""
+NORMALISED = "normalised: [-1, 1] over the dataset's range; -2 = missing"
+
+
+def features(df: pd.DataFrame, units: dict[str, str] | None = None) -> dict:
+    """The table's features schema, in the spirit of LeRobot's ``meta/info.json`` (as the frames
+    table's, pipeline.dataset.frames): a column ``<feature>.<axis>`` is one axis of a feature
+    (``target.v.x_L``: axis ``x_L`` of ``target.v``), a column without a dot a scalar feature;
+    per feature its dtype, shape, axis names, unit (``units``: feature -> unit) and columns."""
+    units = units or {}
+    grouped: dict[str, list[tuple[str | None, str]]] = {}
+    for c in df.columns:
+        feature, _, axis = c.rpartition(".")
+        grouped.setdefault(feature or c, []).append((axis if feature else None, c))
+    return {name: {"dtype": str(df[cols[0][1]].dtype), "shape": [len(cols)],
+                   "names": None if cols[0][0] is None else [a for a, _ in cols],
+                   "unit": units.get(name, ""), "columns": [c for _, c in cols]}
+            for name, cols in grouped.items()}
+
+
+def write_table(path, df: pd.DataFrame, meta: dict, units: dict[str, str] | None = None) -> None:
+    """A parquet file with ``meta`` in its schema's metadata (key ``pipeline``), atomically; the
+    metadata gets the table's features schema (``features``) unless ``meta`` brings its own."""
+    if "features" not in meta:
+        meta = {**meta, "features": features(df, units)}
     table = pa.Table.from_pandas(df, preserve_index=False)
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), b"pipeline": json.dumps(meta).encode()})
     with atomic_path(path) as tmp:
@@ -139,7 +161,8 @@ def write_complete(path, rows: np.ndarray, row_numbers=None, sequential: bool = 
     rows = np.asarray(rows, dtype=np.float32)
     df = pd.DataFrame(rows, columns=list(layout.CHANNELS))
     df.insert(0, "row", np.arange(len(rows)) if row_numbers is None else np.asarray(row_numbers))
-    write_table(path, df, {"kind": "complete", "sequential": bool(sequential), **meta})
+    write_table(path, df, {"kind": "complete", "sequential": bool(sequential), **meta},
+                {b: NORMALISED for b in layout.BLOCKS})
 
 
 def read_complete(path) -> tuple[np.ndarray, np.ndarray, dict]:
@@ -159,7 +182,8 @@ def write_augmented(path, inputs: np.ndarray, targets: np.ndarray, cases, **meta
         pd.DataFrame(np.asarray(inputs, dtype=np.float32), columns=INPUT),
         pd.DataFrame(np.asarray(targets, dtype=np.float32), columns=TARGET),
     ], axis=1)
-    write_table(path, df, {"kind": "augmented", **meta})
+    write_table(path, df, {"kind": "augmented", **meta},
+                {f"{side}.{b}": NORMALISED for side in ("input", "target") for b in layout.BLOCKS})
 
 
 def read_augmented(path) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:

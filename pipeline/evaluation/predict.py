@@ -317,7 +317,8 @@ def run(args) -> int:
                  mh.get("mse_percent", float("nan")), mh["mean_to"]["mse_percent"])
     out = Path(args.out_dir)
     meta_out = {"kind": "prediction", "model": str(args.model), "units": "px", "v": list(V_NAMES)}
-    tables.write_table(out / "one_step.parquet", pd.concat(one_tabs, ignore_index=True), meta_out)
-    tables.write_table(out / "multi_step.parquet", pd.concat(multi_tabs, ignore_index=True), meta_out)
+    units = {"true": "px", "mean": "px", "std": "px"}
+    tables.write_table(out / "one_step.parquet", pd.concat(one_tabs, ignore_index=True), meta_out, units)
+    tables.write_table(out / "multi_step.parquet", pd.concat(multi_tabs, ignore_index=True), meta_out, units)
     write_json(args.metrics, result)
     return 0

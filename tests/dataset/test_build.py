@@ -184,3 +184,23 @@ def test_cli_prints_the_error_without_a_traceback(tmp_path, capsys):
     assert main(["dataset", "--params", str(params), "--frames", str(path), "--out-dir", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "dataset.test_fraction" in err and "Traceback" not in err
+
+
+def test_every_table_carries_a_features_schema(tmp_path):
+    """A table's metadata holds its features (LeRobot's info.json style): axes grouped by feature,
+    dtype, unit and columns, derived from the columns the table has."""
+    import pandas as pd
+
+    from pipeline.dataset import tables
+
+    df = pd.DataFrame({"target": ["a"], "step": [1], "v.x_L": [1.0], "v.y_L": [2.0], "q.elbow": [3.0]})
+    tables.write_table(tmp_path / "t.parquet", df, {"kind": "test"}, {"v": "px"})
+    _, meta = tables.read_table(tmp_path / "t.parquet", ["target"], "test")
+    feats = meta["features"]
+    assert list(feats) == ["target", "step", "v", "q"]
+    assert feats["v"] == {"dtype": "float64", "shape": [2], "names": ["x_L", "y_L"], "unit": "px",
+                          "columns": ["v.x_L", "v.y_L"]}
+    assert feats["target"]["names"] is None and feats["q"]["unit"] == ""
+    # a table that brings its own schema (frames, observed) keeps it
+    tables.write_table(tmp_path / "u.parquet", df, {"kind": "test", "features": {"own": 1}})
+    assert tables.read_table(tmp_path / "u.parquet", ["target"], "test")[1]["features"] == {"own": 1}
