@@ -52,24 +52,17 @@ def chain(rows: np.ndarray) -> list[np.ndarray]:
     has = pred >= 0
     succ[pred[has]] = np.nonzero(has)[0]
     seen = np.zeros(len(rows), dtype=bool)
-    fragments = []
-    for start in np.nonzero(~has)[0]:
+    def walk(start: int) -> np.ndarray:  # follow the links from start until a seen row or the end
         frag, k = [], int(start)
         while k >= 0 and not seen[k]:
             seen[k] = True
             frag.append(k)
             k = int(succ[k])
-        fragments.append(np.asarray(frag, dtype=np.int64))
+        return np.asarray(frag, dtype=np.int64)
+
+    fragments = [walk(start) for start in np.nonzero(~has)[0]]
     # a closed loop of links has no start; break it at its lowest index
-    for start in np.nonzero(~seen)[0]:
-        if seen[start]:
-            continue
-        frag, k = [], int(start)
-        while k >= 0 and not seen[k]:
-            seen[k] = True
-            frag.append(k)
-            k = int(succ[k])
-        fragments.append(np.asarray(frag, dtype=np.int64))
+    fragments += [walk(start) for start in np.nonzero(~seen)[0] if not seen[start]]
     return sorted(fragments, key=lambda f: int(f[0]))
 
 

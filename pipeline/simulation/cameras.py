@@ -90,6 +90,22 @@ def link_mask(seg: np.ndarray, body: int, link: int) -> np.ndarray:
     return valid & ((seg & ((1 << 24) - 1)) == body) & (((seg >> 24) - 1) == link)
 
 
+def body_mask(seg: np.ndarray, body: int) -> np.ndarray:
+    """Pixels of any link of one body in such a segmentation mask."""
+    return (seg >= 0) & ((seg & ((1 << 24) - 1)) == body)
+
+
+def seen_link(seg: np.ndarray, body: int, link: int) -> tuple[int, tuple[float, float]]:
+    """How many pixels of one link an image shows, and their centroid (u, v) in pixel centres,
+    the exact projection's convention (0 = the left / top edge); NaN when none."""
+    mask = link_mask(seg, body, link)
+    n = int(mask.sum())
+    if not n:
+        return 0, (float("nan"), float("nan"))
+    rows, cols = np.nonzero(mask)
+    return n, (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
+
+
 def calibration(eye_name: str) -> dict:
     """K, R, P in ROS / Foxglove CameraCalibration form (no distortion, no rectification)."""
     k = intrinsics()

@@ -69,20 +69,14 @@ class ObserverView(View):
     def look(self, name: str):
         """The image, the other agent's hand pixels and their centroid (as View.look)."""
         rgb, seg = cameras.render(self.eyes[name], self.client)
-        mask = cameras.link_mask(seg, self.body, self.hand_link)
-        hand_px = int(mask.sum())
-        if hand_px:
-            rows, cols = np.nonzero(mask)
-            visible = (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
-        else:
-            visible = (float("nan"), float("nan"))
-        self.robot_pixels_seen[name] = int(((seg >= 0) & ((seg & ((1 << 24) - 1)) == self.robot.id)).sum())
+        hand_px, visible = cameras.seen_link(seg, self.body, self.hand_link)
+        self.robot_pixels_seen[name] = int(cameras.body_mask(seg, self.robot.id).sum())
         return rgb, hand_px, visible
 
     def robot_pixels(self, name: str) -> int:
         """Pixels of any robot link in this eye's image (the robot's arm must show in neither)."""
         _, seg = cameras.render(self.eyes[name], self.client)
-        return int(((seg >= 0) & ((seg & ((1 << 24) - 1)) == self.robot.id)).sum())
+        return int(cameras.body_mask(seg, self.robot.id).sum())
 
     def robot_hand_in_view(self) -> dict[str, bool]:
         hand = self.robot_hand_position()

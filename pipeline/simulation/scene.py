@@ -76,14 +76,7 @@ class View:
         (u, v) of those pixels (NaN when none): where the hand is *as seen*, with the parts
         hidden by the forearm or cut by the image border left out."""
         rgb, seg = cameras.render(self.eyes[name], self.client)
-        mask = cameras.link_mask(seg, self.robot.id, self.robot.hand)
-        hand_px = int(mask.sum())
-        if hand_px:
-            rows, cols = np.nonzero(mask)
-            # pixel centres, in the same convention as the exact projection (0 = left/top edge)
-            visible = (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
-        else:
-            visible = (float("nan"), float("nan"))
+        hand_px, visible = cameras.seen_link(seg, self.robot.id, self.robot.hand)
         return rgb, hand_px, visible
 
     def ground_truth(self) -> dict:
