@@ -252,7 +252,8 @@ def single_result(args, prm, norm, test_path, models) -> dict:
     sets = row_sets(rows, meta, prm.evaluate.window)
     paths = checkpoints(models)
     seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
-    result = {"test": {"path": str(test_path), **meta}, "seeds": seeds, "checkpoints": [str(p) for p in paths],
+    described = {k: v for k, v in meta.items() if k != "features"}  # the table's schema is the table's, not a score's
+    result = {"test": {"path": str(test_path), **described}, "seeds": seeds, "checkpoints": [str(p) for p in paths],
               "paper": {s.name: s.paper for s in SCORES},
               "scores": {k: score_block(idx, per_seed[k], units[k]) for k, idx in sets.items()}}
     for k in result["scores"]:
