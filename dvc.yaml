@@ -128,7 +128,7 @@ stages:
       - data/processed/test.parquet
       - data/processed/normalisation.json
   train:
-    cmd: python -m pipeline train --params params.yaml --train data/processed/train.parquet --test data/processed/test.parquet --out models/mvae.pt --live-dir dvclive
+    cmd: python -m pipeline train --params params.yaml --train data/processed/train.parquet --test data/processed/test.parquet --out-dir models/mvae --live-dir dvclive
     deps:
       - pipeline/dataset/frames.py
       - pipeline/workers.py
@@ -148,10 +148,10 @@ stages:
       - train
       - cases
     outs:
-      - models/mvae.pt
+      - models/mvae
       - dvclive  # cached, so that every experiment keeps its curves (dvc plots diff)
   evaluate:
-    cmd: python -m pipeline evaluate --params params.yaml --test data/processed/test.parquet --models models/mvae.pt --normalisation data/processed/normalisation.json --metrics reports/metrics/reconstruction.json --table reports/tables/reconstruction.md
+    cmd: python -m pipeline evaluate --params params.yaml --test data/processed/test.parquet --models models/mvae --normalisation data/processed/normalisation.json --metrics reports/metrics/reconstruction.json --table reports/tables/reconstruction.md
     deps:
       - pipeline/perception/centre.py
       - pipeline/perception/config.py
@@ -170,7 +170,7 @@ stages:
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
-      - models/mvae.pt
+      - models/mvae
       - pipeline/evaluation
       - pipeline/models
       - pipeline/training/loop.py
@@ -181,6 +181,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/seeds.py
       - pipeline/metrics.py
       - pipeline/paper.py
     params:
@@ -191,7 +192,7 @@ stages:
       - reports/tables/reconstruction.md
   predict:
     cmd: >-
-      python -m pipeline predict --params params.yaml --model models/mvae.pt --test data/processed/test.parquet
+      python -m pipeline predict --params params.yaml --model models/mvae --test data/processed/test.parquet
       --normalisation data/processed/normalisation.json --frames data/processed/frames.parquet
       --train data/processed/train.parquet
       --others data/processed/others/piano_human.parquet data/processed/others/free_motion.parquet
@@ -202,7 +203,7 @@ stages:
       - pipeline/perception/hand.py
       - pipeline/perception/track.py
       - pipeline/workers.py
-      - models/mvae.pt
+      - models/mvae
       - data/processed/test.parquet
       - data/processed/train.parquet  # predict.calibrate: the std's scale is fitted on its pairs
       - data/processed/normalisation.json
@@ -229,6 +230,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/seeds.py
       - pipeline/paper.py
     params:
       - predict
@@ -238,13 +240,13 @@ stages:
       - reports/predictions
   imitate:
     cmd: >-
-      python -m pipeline imitate --params params.yaml --model models/mvae.pt
+      python -m pipeline imitate --params params.yaml --model models/mvae
       --normalisation data/processed/normalisation.json --frames data/processed/frames.parquet
       --test data/processed/test.parquet --others data/processed/others/piano_human.parquet
       --metrics reports/metrics/imitation.json --out-dir reports/imitation
     deps:
       - pipeline/workers.py
-      - models/mvae.pt
+      - models/mvae
       - data/processed/normalisation.json
       - data/processed/frames.parquet
       - data/processed/test.parquet
@@ -267,6 +269,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/seeds.py
       - pipeline/paper.py
     params:
       - imitate
@@ -301,6 +304,7 @@ stages:
       - pipeline/capture/agents  # the observed agents' names (an unknown one is named)
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/seeds.py
       - pipeline/paper.py
     outs:
       - reports/metrics/summary.json
@@ -308,7 +312,7 @@ stages:
   record_reconstruction:
     cmd: >-
       python -m pipeline record reconstruction --params params.yaml --test data/processed/test.parquet
-      --model models/mvae.pt --normalisation data/processed/normalisation.json --out reports/recordings/reconstruction.rrd
+      --model models/mvae/seed_0.pt --normalisation data/processed/normalisation.json --out reports/recordings/reconstruction.rrd
     deps:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
@@ -318,7 +322,7 @@ stages:
       - pipeline/perception/scoring.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
-      - models/mvae.pt
+      - models/mvae
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
@@ -459,194 +463,13 @@ stages:
       - report.meshes
     outs:
       - reports/recordings/imitation.rrd
-  # --- the paper's comparison (Table 4) on the simulated data, with the cheap schedule of
-  # params.yaml: comparison (the full ten-seed study: studies/sim_comparison/run.sh)
-  comparison_params:
-    cmd: >-
-      python -m pipeline comparison-params --params params.yaml --out-dir data/comparison/params
-      --recipe vae=studies/icub2019/comparison/vae.yaml
-      --recipe vae_aug=studies/icub2019/comparison/vae_aug.yaml
-      --recipe droniou=studies/icub2019/comparison/droniou.yaml
-      --recipe droniou_aug=studies/icub2019/comparison/droniou_aug.yaml
-      --recipe ffnets=studies/icub2019/comparison/ffnets.yaml
-      --recipe ffnets_mean=studies/icub2019/comparison/ffnets_mean.yaml
-      --recipe poe=studies/icub2019/comparison/poe.yaml
-      --recipe mopoe=studies/icub2019/comparison/mopoe.yaml
-      --dataset complete=complete
-      --dataset augmented=complete,previous_only,imitation,vision_only
-    deps:
-      - studies/icub2019/comparison/vae.yaml
-      - studies/icub2019/comparison/vae_aug.yaml
-      - studies/icub2019/comparison/droniou.yaml
-      - studies/icub2019/comparison/droniou_aug.yaml
-      - studies/icub2019/comparison/ffnets.yaml
-      - studies/icub2019/comparison/ffnets_mean.yaml
-      - studies/icub2019/comparison/poe.yaml
-      - studies/icub2019/comparison/mopoe.yaml
-      - pipeline/comparison
-      - pipeline/dataset
-      - pipeline/models
-      - pipeline/layout.py
-      - pipeline/params.py
-      - pipeline/io.py
-      - pipeline/errors.py
-    params:
-      - comparison
-      - dataset
-      - cases
-    outs:
-      - data/comparison/params/vae.yaml:
-          cache: false
-      - data/comparison/params/vae_aug.yaml:
-          cache: false
-      - data/comparison/params/droniou.yaml:
-          cache: false
-      - data/comparison/params/droniou_aug.yaml:
-          cache: false
-      - data/comparison/params/ffnets.yaml:
-          cache: false
-      - data/comparison/params/ffnets_mean.yaml:
-          cache: false
-      - data/comparison/params/poe.yaml:
-          cache: false
-      - data/comparison/params/mopoe.yaml:
-          cache: false
-      - data/comparison/params/complete.yaml:
-          cache: false
-      - data/comparison/params/augmented.yaml:
-          cache: false
-  comparison_dataset:
-    foreach: [complete, augmented]
-    do:
-      cmd: python -m pipeline dataset --params data/comparison/params/${item}.yaml --frames data/processed/frames.parquet --out-dir data/comparison/${item}
-      deps:
-        - data/comparison/params/${item}.yaml
-        - data/processed/frames.parquet
-        - pipeline/dataset
-        - pipeline/models
-        - pipeline/layout.py
-        - pipeline/params.py
-        - pipeline/io.py
-        - pipeline/errors.py
-      outs:
-        - data/comparison/${item}/train.parquet
-        - data/comparison/${item}/test.parquet
-        - data/comparison/${item}/normalisation.json
-  comparison_train:
-    foreach:
-      vae: {data: complete}
-      vae_aug: {data: augmented}
-      droniou: {data: complete}
-      droniou_aug: {data: augmented}
-      ffnets: {data: complete}
-      ffnets_mean: {data: complete}
-      poe: {data: augmented}
-      mopoe: {data: augmented}
-    do:
-      cmd: >-
-        python -m pipeline train --params data/comparison/params/${key}.yaml
-        --train data/comparison/${item.data}/train.parquet --test data/processed/test.parquet
-        --out-dir models/comparison/${key} --live-dir reports/comparison/${key}/dvclive
-      deps:
-        - pipeline/dataset/frames.py
-        - pipeline/workers.py
-        - data/comparison/params/${key}.yaml
-        - data/comparison/${item.data}/train.parquet
-        - data/processed/test.parquet
-        - pipeline/models
-        - pipeline/training
-        - pipeline/dataset/tables.py
-        - pipeline/metrics.py
-        - pipeline/layout.py
-        - pipeline/params.py
-        - pipeline/io.py
-        - pipeline/errors.py
-        - pipeline/paper.py
-      outs:
-        - models/comparison/${key}
-        - reports/comparison/${key}/dvclive
-  comparison_evaluate:
-    foreach: [vae, vae_aug, droniou, droniou_aug, ffnets, ffnets_mean, poe, mopoe]
-    do:
-      cmd: >-
-        python -m pipeline evaluate --params data/comparison/params/${item}.yaml --test data/processed/test.parquet
-        --normalisation data/processed/normalisation.json --models models/comparison/${item}
-        --metrics reports/comparison/${item}/metrics.json --table reports/comparison/${item}/table.md
-      deps:
-        - pipeline/perception/centre.py
-        - pipeline/perception/config.py
-        - pipeline/perception/hand.py
-        - pipeline/perception/track.py
-        - pipeline/workers.py
-        - pipeline/capture/__init__.py
-        - pipeline/capture/reading.py
-        - pipeline/dataset/frames.py
-        - pipeline/perception/__init__.py
-        - pipeline/perception/observed.py
-        - pipeline/perception/noise.py
-        - pipeline/perception/trackers.py
-        - pipeline/perception/stereo.py
-        - pipeline/perception/recording.py
-        - pipeline/perception/scoring.py
-        - data/comparison/params/${item}.yaml
-        - data/processed/test.parquet
-        - data/processed/normalisation.json
-        - models/comparison/${item}
-        - pipeline/evaluation
-        - pipeline/models
-        - pipeline/training/loop.py
-        - pipeline/dataset/normalisation.py
-        - pipeline/dataset/tables.py
-        - pipeline/dataset/fragments.py
-        - pipeline/layout.py
-        - pipeline/params.py
-        - pipeline/io.py
-        - pipeline/errors.py
-        - pipeline/metrics.py
-        - pipeline/paper.py
-      outs:
-        - reports/comparison/${item}/metrics.json
-        - reports/comparison/${item}/table.md
-  comparison:
-    cmd: >-
-      python -m pipeline compare --title "Comparison on the simulated data (paper's numbers: real iCub)"
-      --model mvae=reports/metrics/reconstruction.json
-      --model vae=reports/comparison/vae/metrics.json
-      --model vae_aug=reports/comparison/vae_aug/metrics.json
-      --model droniou=reports/comparison/droniou/metrics.json
-      --model droniou_aug=reports/comparison/droniou_aug/metrics.json
-      --model ffnets=reports/comparison/ffnets/metrics.json
-      --model ffnets_mean=reports/comparison/ffnets_mean/metrics.json
-      --model poe=reports/comparison/poe/metrics.json
-      --model mopoe=reports/comparison/mopoe/metrics.json
-      --out reports/tables/comparison.md --json reports/metrics/comparison.json --chart reports/comparison/comparison.svg
-    deps:
-      - reports/metrics/reconstruction.json
-      - reports/comparison/vae/metrics.json
-      - reports/comparison/vae_aug/metrics.json
-      - reports/comparison/droniou/metrics.json
-      - reports/comparison/droniou_aug/metrics.json
-      - reports/comparison/ffnets/metrics.json
-      - reports/comparison/ffnets_mean/metrics.json
-      - reports/comparison/poe/metrics.json
-      - reports/comparison/mopoe/metrics.json
-      - pipeline/evaluation/compare.py
-      - pipeline/metrics.py
-      - pipeline/layout.py
-      - pipeline/io.py
-      - pipeline/errors.py
-      - pipeline/paper.py
-    outs:
-      - reports/metrics/comparison.json
-      - reports/tables/comparison.md
-      - reports/comparison/comparison.svg
   report:
     cmd: >-
       python -m pipeline report --params params.yaml --out reports/README.md --figures reports/figures
-      --test data/processed/test.parquet --model models/mvae.pt --normalisation data/processed/normalisation.json
+      --test data/processed/test.parquet --model models/mvae/seed_0.pt --normalisation data/processed/normalisation.json
       --frames data/processed/frames.parquet --reconstruction reports/metrics/reconstruction.json
-      --summary reports/metrics/summary.json --comparison reports/metrics/comparison.json
-      --comparison-params data/comparison/params --tracking reports/metrics/tracking.json
+      --summary reports/metrics/summary.json --comparison studies/sim_comparison/reports/comparison.json
+      --comparison-params studies/sim_comparison/runs/params --tracking reports/metrics/tracking.json
       --tracking-others reports/metrics/tracking_piano_human.json reports/metrics/tracking_free_motion.json
       --prediction reports/metrics/prediction.json --one-step reports/predictions/one_step.parquet
       --multi-step reports/predictions/multi_step.parquet --imitation reports/metrics/imitation.json
@@ -654,8 +477,9 @@ stages:
       --observed data/processed/others/piano_human.parquet --dvclive dvclive/seed_0 --recordings reports/recordings
       --babbling reports/metrics/babbling.json --study-metrics studies/icub2019/reports/metrics.json
       --study-comparison studies/icub2019/reports/comparison.json
-    # the real-data study's metrics (studies/icub2019/reports/*.json) and babbling.json are read
-    # when they exist: outputs of another pipeline / stage, not deps (the page says how to make them)
+    # the real-data study's metrics (studies/icub2019/reports/*.json), the simulated comparison's
+    # (studies/sim_comparison, ten seeds: not in the default run) and babbling.json are read when
+    # they exist: outputs of other pipelines / stages, not deps (the page says how to make them)
     deps:
       - pipeline/perception/centre.py
       - pipeline/perception/config.py
@@ -693,11 +517,9 @@ stages:
       - data/processed/normalisation.json
       - data/processed/frames.parquet
       - data/processed/others/piano_human.parquet
-      - data/comparison/params
-      - models/mvae.pt
+      - models/mvae
       - reports/metrics/reconstruction.json
       - reports/metrics/summary.json
-      - reports/metrics/comparison.json
       - reports/metrics/tracking.json
       - reports/metrics/tracking_piano_human.json
       - reports/metrics/tracking_free_motion.json
@@ -713,7 +535,6 @@ stages:
     params:
       - cases
       - report
-      - comparison
       - train.epochs
     outs:
       - reports/README.md
@@ -734,6 +555,7 @@ stages:
       - pipeline/provenance.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/seeds.py
     metrics:
       - metrics/headline.json:
           cache: false

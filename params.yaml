@@ -86,9 +86,11 @@ model:
   init: torch            # the authors: a narrow uniform
 
 train:
-  seeds:
+  seeds:                 # every figure is a median over these, with its range (imitation: one repetition per seed)
   - 0
-  jobs: 1
+  - 1
+  - 2
+  jobs: 2
   epochs: 800
   batch_size: 256
   lr: 0.002
@@ -170,6 +172,7 @@ imitate:
   reach_margin: 0.10      # m beyond the farthest hand point of the joint box = out of reach (both controllers)
   max_skipped: 20         # consecutive skipped target steps (5 s) after which a run stops
   image_margin: 0.0       # px: a target this close to the border counts as out of the image
+  jobs: 2                 # processes for the repetitions (one per seed of models/) x targets; results do not depend on it
 
 # --- report: rerun recordings, figures and the report page (pipeline/report/config.py) ---
 report:

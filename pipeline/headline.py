@@ -24,6 +24,7 @@ import json
 import logging
 from pathlib import Path
 
+from pipeline import seeds as S
 from pipeline.errors import DataError
 from pipeline.io import field, write_json
 from pipeline.layout import MODALITIES
@@ -69,15 +70,36 @@ def _r(x):
     return None if x is None else round(float(x), DIGITS)
 
 
+def _range(values) -> dict | None:
+    s = S.spread(values)
+    return None if s["n"] < 2 else {"min": _r(s["min"]), "max": _r(s["max"])}
+
+
+def _spread_at(doc: dict, path: str) -> dict | None:
+    """min and max over seeds of the number at ``path`` (a/b/c) of a stage's metrics, from its
+    ``spread`` block; None for one seed."""
+    node = doc.get("spread")
+    for part in path.split("/"):
+        node = node.get(part) if isinstance(node, dict) else None
+    if not isinstance(node, dict) or node.get("n", 0) < 2:
+        return None
+    return {"min": _r(node["min"]), "max": _r(node["max"])}
+
+
 def reconstruction(doc: dict, src, rows: str = "all") -> dict:
     summary = field(doc, src, f"scores/{rows}/summary")
+    per_seed = doc["scores"][rows].get("per_seed") or {}
     cell = lambda name: _r(field(summary, src, f"{name}/median"))
-    return {"table2": {case: {m: cell(f"reconstruction_{tag}.{m}") for m in MODALITIES}
-                       for case, tag in (("complete", "complete"), ("vision_only", "partial"))},
-            "table4": {short: cell(name) for short, name in TABLE4.items()}}
+    out = {"table2": {case: {m: cell(f"reconstruction_{tag}.{m}") for m in MODALITIES}
+                      for case, tag in (("complete", "complete"), ("vision_only", "partial"))},
+           "table4": {short: cell(name) for short, name in TABLE4.items()}}
+    ranges = {"table2": {case: {m: _range(per_seed.get(f"reconstruction_{tag}.{m}", [])) for m in MODALITIES}
+                         for case, tag in (("complete", "complete"), ("vision_only", "partial"))},
+              "table4": {short: _range(per_seed.get(name, [])) for short, name in TABLE4.items()}}
+    return out, ranges
 
 
-def prediction(doc: dict, src) -> dict:
+def prediction(doc: dict, src) -> tuple[dict, dict]:
     one = field(doc, src, "self/one_step")
     steps = field(doc, src, "self/multi_step")
     scored = [h for h, v in steps.items() if v.get("mse_percent") is not None]
@@ -87,25 +109,31 @@ def prediction(doc: dict, src) -> dict:
     out = {"predict_self_1step": _r(one["mse_percent"]),
            "predict_self_1step_px": _r(one["px_mean"]),
            f"predict_self_{h}steps": _r(field(steps, src, f"{h}/mean_to/mse_percent"))}
+    ranges = {"predict_self_1step": _spread_at(doc, "self/one_step/mse_percent"),
+              "predict_self_1step_px": _spread_at(doc, "self/one_step/px_mean"),
+              f"predict_self_{h}steps": _spread_at(doc, f"self/multi_step/{h}/mean_to/mse_percent")}
     for name, base in field(one, src, "baselines").items():
         out[f"predict_self_1step_{name}"] = _r(base["mse_percent"])
     for name, other in doc.get("others", {}).items():
         out[f"predict_{name}_1step"] = _r(field(other, src, "one_step/mse_percent"))
-    return out
+        ranges[f"predict_{name}_1step"] = _spread_at(doc, f"others/{name}/one_step/mse_percent")
+    return out, ranges
 
 
-def imitation(doc: dict, src) -> dict:
+def imitation(doc: dict, src) -> tuple[dict, dict]:
     targets = field(doc, src, "targets")
-    out = {}
+    out, ranges = {}, {}
     for target, controller, key in (("babbling", "model", "imitate_babbling"),
                                     ("babbling", "cartesian", "imitate_babbling_cartesian"),
                                     ("piano_human", "model", "imitate_piano")):
         res = targets.get(target, {}).get(controller)
         out[key] = None if res is None else _r(res.get("mse_percent"))
+        ranges[key] = _spread_at(doc, f"targets/{target}/{controller}/mse_percent")
         notes = (res or {}).get("notes")
         if notes is not None:
             out[f"{key}_keys_recall"] = _r(notes.get("recall"))
-    return out
+            ranges[f"{key}_keys_recall"] = _spread_at(doc, f"targets/{target}/{controller}/notes/recall")
+    return out, ranges
 
 
 def tracking(doc: dict, src) -> dict:
@@ -124,19 +152,42 @@ def _leaves(d) -> int:
     return sum(_leaves(v) if isinstance(v, dict) else 1 for v in d.values())
 
 
+def _pruned(d: dict) -> dict:
+    """Without the None leaves (one seed: no range) and the groups they leave empty."""
+    out = {}
+    for k, v in d.items():
+        v = _pruned(v) if isinstance(v, dict) and not ({"min", "max"} >= set(v)) else v
+        if v is not None and v != {}:
+            out[k] = v
+    return out
+
+
 def headline(rec=None, pred=None, imi=None, trk=None, sources=("", "", "", ""), rows: str = "all") -> dict:
+    """The headline values (medians over seeds) and, under ``range``, the min and max over
+    seeds (repetitions for imitation) of every value that has more than one."""
     out: dict = {}
+    ranges: dict = {}
     if rec is not None:
-        out.update(reconstruction(rec, sources[0], rows))
-    table3 = {}
+        values, r = reconstruction(rec, sources[0], rows)
+        out.update(values)
+        ranges.update(r)
+    table3, r3 = {}, {}
     if pred is not None:
-        table3.update(prediction(pred, sources[1]))
+        values, r = prediction(pred, sources[1])
+        table3.update(values)
+        r3.update(r)
     if imi is not None:
-        table3.update(imitation(imi, sources[2]))
+        values, r = imitation(imi, sources[2])
+        table3.update(values)
+        r3.update(r)
     if table3:
         out["table3"] = table3
+        ranges["table3"] = r3
     if trk is not None:
         out["tracking"] = tracking(trk, sources[3])
+    ranges = _pruned(ranges)
+    if ranges:
+        out["range"] = ranges
     return out
 
 

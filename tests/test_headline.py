@@ -91,3 +91,22 @@ def test_the_main_pipeline_keeps_its_headline_in_git():
     assert metrics == [{"metrics/headline.json": {"cache": False}}]  # the diagnostics are plain outputs
     ignored = subprocess.run(["git", "check-ignore", "-q", "metrics/headline.json"], cwd=ROOT)
     assert ignored.returncode == 1, "metrics/headline.json is git-ignored: experiments would not keep it"
+
+
+def test_the_values_are_medians_and_their_range_over_seeds_is_beside():
+    from pipeline import headline as H
+
+    per = {"reconstruction_complete.q": [0.1, 0.3, 0.2]}
+    rec = {"scores": {"all": {"summary": {n: {"median": 0.2} for n in
+                                          [f"reconstruction_{t}.{m}" for t in ("complete", "partial")
+                                           for m in ("q", "v", "p", "s", "u")]
+                                          + ["forward_model", "inverse_model", "imitation"]},
+                              "per_seed": per}}}
+    imi = {"targets": {"babbling": {"model": {"mse_percent": 0.4}}},
+           "spread": {"targets": {"babbling": {"model": {"mse_percent": {"median": 0.4, "min": 0.3, "max": 0.9, "n": 3}}}}}}
+    out = H.headline(rec, None, imi)
+    assert out["table2"]["complete"]["q"] == 0.2 and out["table3"]["imitate_babbling"] == 0.4
+    assert out["range"]["table2"]["complete"]["q"] == {"min": 0.1, "max": 0.3}
+    assert out["range"]["table3"]["imitate_babbling"] == {"min": 0.3, "max": 0.9}
+    assert "v" not in out["range"]["table2"]["complete"]  # one value: no range
+    assert "range" not in H.headline({"scores": {"all": {"summary": rec["scores"]["all"]["summary"]}}})

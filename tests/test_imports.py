@@ -22,7 +22,7 @@ from tests.project_imports import PACKAGE, ROOT, imports_with_lines
 # observe), perceive (track), models, train, evaluate, control (imitate), report, the model
 # comparison's params, the headline, and the dispatcher.
 ORDER = (
-    "errors", "paper", "layout", "io", "provenance", "workers", "outputs", "params", "metrics",
+    "errors", "paper", "layout", "io", "provenance", "workers", "outputs", "params", "metrics", "seeds",
     "dataset", "simulation", "capture", "perception", "models", "training", "evaluation", "control",
     "report", "comparison", "headline", "cli", "__main__",
 )

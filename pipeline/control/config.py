@@ -37,6 +37,7 @@ class ImitateConfig:
     reach_margin: float = 0.10  # m beyond the farthest hand point of the joint box: out of reach
     max_skipped: int = 20  # consecutive skipped target steps after which a run stops
     image_margin: float = 0.0  # px: a target closer than this to the border counts as out of the image
+    jobs: int = 2  # processes running the repetitions x target kinds (each run's noise is named: any order gives the same)
 
 
 def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
@@ -55,5 +56,6 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
     require(cfg.ik_tolerance > 0, f"{SECTION}.ik_tolerance", "expected a number > 0 (m)", source)
     require(cfg.reach_margin >= 0, f"{SECTION}.reach_margin", "expected a number >= 0 (m)", source)
     require(cfg.max_skipped >= 1, f"{SECTION}.max_skipped", "expected an integer >= 1", source)
+    require(cfg.jobs >= 1, f"{SECTION}.jobs", "expected an integer >= 1 (processes)", source)
     require(cfg.image_margin >= 0, f"{SECTION}.image_margin", "expected a number >= 0 (px)", source)
     return cfg

@@ -9,8 +9,10 @@ note-ons the robot played). Everything is computed before anything is written.
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import logging
+import multiprocessing as mp
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +22,7 @@ import pandas as pd
 import torch
 from tqdm import tqdm
 
-from pipeline import layout, paper, params as P
+from pipeline import layout, paper, params as P, seeds as S, workers
 from pipeline.capture import config as babble_config
 from pipeline.control import scoring, targets as T
 from pipeline.control.cartesian import POINTS, CartesianController, Kinematics, calibrate
@@ -31,9 +33,9 @@ from pipeline.capture.record import scene_config
 from pipeline.dataset import frames as frames_table
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.tables import TRAJECTORY, read_complete, write_table
-from pipeline.errors import ParamError
+from pipeline.errors import DataError, ParamError
 from pipeline.io import write_json
-from pipeline.models import check_model_params, load_checkpoint
+from pipeline.models import check_model_params, checkpoints, load_checkpoint
 from pipeline.models.inference import NumpyModel
 from pipeline.perception import centre, config as track_config
 
@@ -45,7 +47,8 @@ TRAJECTORY_UNITS = {"time": "s", "target.v": "px", "v": "px", "v_true": "px", "q
 
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file (imitate:, babble:, track:, cases:)")
-    parser.add_argument("--model", default="models/mvae.pt", help="checkpoint of the controller model")
+    parser.add_argument("--model", default="models", help="a folder of checkpoints (seed_<n>.pt: each seed's model "
+                        "runs every target, with its own tracker-noise streams: one repetition per seed), or one .pt")
     parser.add_argument("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset")
     parser.add_argument("--frames", default="data/processed/frames.parquet", help="babbling frames (targets, start poses)")
     parser.add_argument("--test", default="data/processed/test.parquet", help="test split: its rows are sample numbers")
@@ -192,29 +195,67 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
     return Rig(plant, kin, calib, cart, refs, controllers, model)
 
 
-def run_all(r: Rig, inp: Inputs, cfg: ImitateConfig, others: list[str]) -> tuple[dict, dict]:
-    """Every controller on every target, and the model with each other command on the babbling
-    targets: ({target kind: {controller: [Run]}}, {command: [Run]}). Closes the rig."""
-    per_target = len(r.controllers)
-    piano = inp.piano
-    n_steps = (sum(len(t.v) - 1 for t in inp.babbling) * (per_target + len(others))
-               + (per_target * (len(piano.v) - 1) if piano else 0))
-    results: dict[str, dict[str, list]] = {t: {name: [] for name, _ in r.controllers} for t in ("babbling", "piano_human")}
-    command_runs: dict[str, list] = {c: [] for c in others}
+def run_all(r: Rig, inp: Inputs, cfg: ImitateConfig, others: list[str], kinds=("babbling", "piano_human"),
+            repetition: str = "0", progress=None) -> tuple[dict, dict]:
+    """Every controller on every target of ``kinds``, and the model with each other command on
+    the babbling targets: ({target kind: {controller: [Run]}}, {command: [Run]}). Each run's
+    tracker noise is the stream ``<repetition>/<target>/<controller>``. Closes the rig."""
+    piano = inp.piano if "piano_human" in kinds else None
+    results: dict[str, dict[str, list]] = {t: {name: [] for name, _ in r.controllers} for t in kinds}
+    command_runs: dict[str, list] = {c: [] for c in others} if "babbling" in kinds else {}
     reach = r.cart.reach
+    stream = lambda tgt, name: f"{repetition}/{tgt.name}/{name}"  # noqa: E731
     try:
-        with tqdm(total=n_steps, unit="step", desc="imitate") as bar:
+        if "babbling" in kinds:
             for tgt in inp.babbling:
                 for name, make in r.controllers:
-                    results["babbling"][name].append(run_target(r.plant, make(), tgt, cfg, bar.update, reach))
-                for c in others:
-                    command_runs[c].append(run_target(r.plant, r.model(c), tgt, cfg, bar.update, reach))
-            if piano is not None:
-                for name, make in r.controllers:
-                    results["piano_human"][name].append(run_target(r.plant, make(), piano, cfg, bar.update, reach))
+                    results["babbling"][name].append(run_target(r.plant, make(), tgt, cfg, progress, reach,
+                                                                stream(tgt, name)))
+                for c in command_runs:
+                    command_runs[c].append(run_target(r.plant, r.model(c), tgt, cfg, progress, reach,
+                                                      stream(tgt, f"model_{c}")))
+        if piano is not None:
+            for name, make in r.controllers:
+                results["piano_human"][name].append(run_target(r.plant, make(), piano, cfg, progress, reach,
+                                                               stream(piano, name)))
     finally:
         r.close()
     return results, command_runs
+
+
+def steps_of(inp: Inputs, kind: str, controllers: int, others: int) -> int:
+    """Loop steps one repetition of ``kind`` runs (the progress bar's share)."""
+    if kind == "babbling":
+        return sum(len(t.v) - 1 for t in inp.babbling) * (controllers + others)
+    return controllers * (len(inp.piano.v) - 1) if inp.piano is not None else 0
+
+
+_progress = None  # shared step counter, set in each worker
+
+
+def _init_worker(counter) -> None:
+    global _progress
+    _progress = counter
+
+
+def _count(n: int = 1) -> None:
+    if _progress is not None:
+        with _progress.get_lock():
+            _progress.value += n
+
+
+def repetition(args_dict: dict, checkpoint: str, key: str, kind: str) -> dict:
+    """One repetition (one seed's model, its own noise streams) of one target kind, every
+    controller: in a worker process, or in the stage's own. Returns the runs and what the
+    header reports of the rig."""
+    args = argparse.Namespace(**{**args_dict, "model": checkpoint})
+    s = configure(args)
+    inp = load(args, s)
+    r = rig(args, s, inp)
+    head = header(args, s, inp, r)
+    others = [c for c in COMMANDS if c != s.cfg.command] if s.cfg.compare_commands else []
+    results, command_runs = run_all(r, inp, s.cfg, others, (kind,), key, _count)
+    return {"key": key, "kind": kind, "results": results, "command_runs": command_runs, "header": head}
 
 
 def _rounded(x) -> list[float]:
@@ -297,16 +338,19 @@ def command_choice(model_scores: dict, command_runs: dict, command: str, half_ra
 
 
 def tables(args, cfg: ImitateConfig, results: dict) -> tuple[pd.DataFrame, pd.DataFrame, dict]:
-    """(trajectories, notes played, the tables' metadata) of every run."""
-    all_runs = [r for by in results.values() for runs in by.values() for r in runs]
-    traj = pd.DataFrame([row for r in all_runs for row in _rows(r)], columns=TRAJECTORY)
-    notes = pd.DataFrame([{"target": r.target, "controller": r.controller, "time": t, "note": int(n), "velocity": int(v)}
-                          for r in all_runs for t, n, v in r.notes],
-                         columns=["target", "controller", "time", "note", "velocity"]).astype(
-                             {"time": "float64", "note": "int64", "velocity": "int64"})
-    meta = {"kind": "imitation", "params": dataclasses.asdict(cfg), "seed": cfg.seed, "model": str(args.model),
+    """(trajectories, notes played, the tables' metadata) of every run of every repetition:
+    ``results`` is {repetition (seed): {target kind: {controller: [Run]}}}."""
+    runs = [(key, r) for key, res in results.items() for by in res.values() for rs in by.values() for r in rs]
+    traj = pd.DataFrame([{"seed": key, **row} for key, r in runs for row in _rows(r)], columns=["seed", *TRAJECTORY])
+    notes = pd.DataFrame([{"seed": key, "target": r.target, "controller": r.controller, "time": t, "note": int(n),
+                           "velocity": int(v)} for key, r in runs for t, n, v in r.notes],
+                         columns=["seed", "target", "controller", "time", "note", "velocity"]).astype(
+                             {"seed": "str", "time": "float64", "note": "int64", "velocity": "int64"})
+    traj["seed"] = traj["seed"].astype(str)
+    meta = {"kind": "imitation", "params": dataclasses.asdict(cfg), "seeds": list(results), "model": str(args.model),
             "command": cfg.command, "joints": list(layout.JOINTS),
-            "columns": {"step": "control step k (1..N): the state after the sample driven towards target v_k",
+            "columns": {"seed": "the repetition: the seed of the model that ran it (its own tracker-noise streams)",
+                        "step": "control step k (1..N): the state after the sample driven towards target v_k",
                         "u": "deg/s, the command at the sample's first control update",
                         "status": "ok | lost (the robot's hand not tracked) | skipped:<reason> (the arm held still)"}}
     return traj, notes, meta
@@ -335,21 +379,60 @@ def run(args) -> int:
     t_start = time.perf_counter()
     s = configure(args)
     cfg = s.cfg
-    inp = load(args, s)
+    paths = checkpoints(args.model)
+    inp = load(argparse.Namespace(**{**vars(args), "model": str(paths[0])}), s)  # checks every input once, here
     half_range = inp.norm.half_range[layout.BLOCKS["v_t"].slice]
-    r = rig(args, s, inp)
-    others = [c for c in COMMANDS if c != cfg.command] if cfg.compare_commands else []
-    results, command_runs = run_all(r, inp, cfg, others)
-
-    metrics = header(args, s, inp, r)
-    metrics["targets"] = score_targets(results, inp, half_range)
-    if others:
-        model_scores = metrics["targets"]["babbling"]["model"]
-        metrics["command_choice"] = command_choice(model_scores, command_runs, cfg.command, half_range)
+    keys = []
+    for path in paths:
+        _, payload = load_checkpoint(path)
+        key = str(payload.get("seed") if payload.get("seed") is not None else Path(path).stem)
+        if key in keys:
+            raise DataError(path, f"a second checkpoint of seed {key} (each seed once)")
+        keys.append(key)
+    kinds = ["babbling"] + (["piano_human"] if inp.piano is not None else [])
+    tasks = [(vars(args), str(p), k, kind) for p, k in zip(paths, keys) for kind in kinds]
+    n_controllers = 1 + len(POINTS)
+    others = len(COMMANDS) - 1 if cfg.compare_commands else 0
+    total = len(paths) * sum(steps_of(inp, kind, n_controllers, others) for kind in kinds)
+    jobs = max(1, min(cfg.jobs, len(tasks)))
+    log.info("%d repetition(s) (seeds %s) x %s on %d process(es)", len(paths), keys, kinds, jobs)
+    ctx = mp.get_context("spawn")
+    counter = ctx.Value("l", 0)
+    with tqdm(total=total, unit="step", desc="imitate (all repetitions)") as bar:
+        if jobs == 1:
+            _init_worker(counter)
+            done = []
+            for t in tasks:
+                done.append(repetition(*t))
+                bar.update(counter.value - bar.n)
+        else:
+            done = workers.run(repetition, tasks, jobs, initializer=_init_worker, initargs=(counter,),
+                               poll=lambda: bar.update(counter.value - bar.n),
+                               labels=[f"seed {t[2]}, {t[3]}" for t in tasks])
+            bar.update(counter.value - bar.n)
+    per_seed, runs_of = {}, {}
+    for d in done:  # in task order: the same result whatever the scheduling
+        by = runs_of.setdefault(d["key"], {"results": {}, "command_runs": {}, "header": d["header"]})
+        by["results"].update(d["results"])
+        by["command_runs"].update(d["command_runs"])
+    for key, by in runs_of.items():
+        by["results"].setdefault("piano_human", {})  # not run: score_targets says why
+        scored = {"targets": score_targets(by["results"], inp, half_range)}
+        if cfg.compare_commands:
+            model_scores = scored["targets"]["babbling"]["model"]
+            scored["command_choice"] = command_choice(model_scores, by["command_runs"], cfg.command, half_range)
+        per_seed[key] = scored
+    medians, spreads = S.combine(per_seed)
+    metrics = runs_of[keys[0]]["header"]
+    metrics.update({"model": str(args.model), "seeds": keys, "repetitions": len(keys),
+                    "note": "targets: the median over the repetitions (one per seed: that seed's model, its own "
+                            "tracker-noise streams) of every number; spread: median, min, max (quartiles from 5 on); "
+                            "per_seed: each repetition's own figures (the notes played are per repetition)",
+                    **medians, "spread": spreads, "per_seed": per_seed})
     metrics["paper"] = PAPER
     metrics["runtime_s"] = round(time.perf_counter() - t_start, 1)
-
+    results = {key: by["results"] for key, by in runs_of.items()}
     out = write(args, metrics, *tables(args, cfg, results))
-    log_headline(metrics, cfg, r.refs[-1].name)
+    log_headline(metrics, cfg, "cartesian_hand_centre")
     log.info("wrote %s, %s in %.1f s", args.metrics, out, metrics["runtime_s"])
     return 0

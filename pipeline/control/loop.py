@@ -101,7 +101,7 @@ def check_target(v_target: np.ndarray, cfg, reach=None) -> str | None:
     return reach(v_target) if reach is not None else None
 
 
-def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None) -> Run:
+def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None, stream: str | None = None) -> Run:
     """Place the robot at the target's start, then track its v step by step.
 
     Step k (1..N): the controller gets the robot's state at k-1 and the target v_k, the arm
@@ -109,10 +109,11 @@ def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None)
     leaves the image or (for the Cartesian controller) is out of reach is skipped: the arm
     holds still for that sample and the step is reported, never scored (the same checks for
     both controllers; the Cartesian one also skips a step whose IK residual is large); after
-    ``cfg.max_skipped`` skipped steps in a row the run stops, with the reason.
+    ``cfg.max_skipped`` skipped steps in a row the run stops, with the reason. ``stream``
+    names the run's tracker-noise stream (Plant.place).
     """
     out = Run(target.name, controller.name)
-    obs = plant.place(target.start_q)
+    obs = plant.place(target.start_q, stream)
     seen = obs.v.copy()  # the last tracked v per coordinate: the model's v_{t-1} while its hand is lost
     if not np.all(np.isfinite(seen)):
         out.stopped = "own hand not seen in the first images"

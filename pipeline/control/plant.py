@@ -57,14 +57,16 @@ class Plant:
         self.eyes = self.view.eyes
         self.trackers: dict[str, trackers.Tracker] = {}
         self.noise: dict[str, TrackerNoise] = {}
-        self.runs = 0  # runs started: each run's tracker noise is its own stream
+        self.runs = 0  # runs started: each run's tracker noise is its own stream (numbered, or named by place)
         self.t0 = 0.0
         self.clipped = 0  # control updates whose command was saturated, this run
         self.clipped_speed = 0  # ... of which a joint asked more than the speed limit (the rest: the joint box)
 
     # -- a run -----------------------------------------------------------------------------
-    def place(self, q_deg) -> Observation:
-        """Start a run: the arm placed at ``q_deg`` at rest, keys up, fresh trackers."""
+    def place(self, q_deg, stream: str | None = None) -> Observation:
+        """Start a run: the arm placed at ``q_deg`` at rest, keys up, fresh trackers. ``stream``
+        names the run's tracker-noise stream (so that a run's draws do not depend on which runs
+        came before it, or in which process); None: the runs are numbered in order."""
         s = self.scene
         q_deg = np.clip(np.asarray(q_deg, dtype=float), self.limits[:, 0], self.limits[:, 1])
         s.set_arm_positions(q_deg)
@@ -74,7 +76,7 @@ class Plant:
         s.piano.sounding = [False] * len(s.piano.keys)
         self.trackers = {eye: trackers.make(self.track, None if self.centre_model is None else self.centre_model[eye])
                          for eye in EYES}
-        self.noise = {eye: TrackerNoise(self.track.noise_px, self.track.noise_seed, f"plant/{self.runs}/{eye}")
+        self.noise = {eye: TrackerNoise(self.track.noise_px, self.track.noise_seed, f"plant/{self.runs if stream is None else stream}/{eye}")
                       for eye in EYES}
         self.runs += 1
         self.t0 = s.time

@@ -21,7 +21,7 @@ from pipeline.errors import DataError
 from pipeline.evaluation import self_prediction
 from pipeline.metrics import SCORES, predict_cases, score_all, summarise
 from pipeline.io import write_json, write_text
-from pipeline.models import check_model_params, load_checkpoint
+from pipeline.models import check_model_params, checkpoints, load_checkpoint
 from pipeline.models.inference import NumpyModel
 
 log = logging.getLogger(__name__)
@@ -37,14 +37,6 @@ def add_arguments(parser) -> None:
                                          "models (<models>/<split>/) on its own test table; folds are summarised")
     parser.add_argument("--headline", help="also write the headline cells here (small JSON, for dvc exp show)")
     parser.add_argument("--normalisation", help="normalisation.json of the dataset: errors in degrees, pixels, deg/s too")
-
-
-def checkpoints(where) -> list[Path]:
-    where = Path(where)
-    found = sorted(where.glob("*.pt"), key=lambda p: (len(p.stem), p.stem)) if where.is_dir() else [where]
-    if not found or not found[0].exists():
-        raise DataError(where, "no checkpoint (*.pt) found")
-    return found
 
 
 def row_sets(rows: np.ndarray, meta: dict, window) -> dict[str, np.ndarray]:

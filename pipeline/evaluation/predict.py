@@ -25,13 +25,13 @@ import numpy as np
 import pandas as pd
 import torch
 
-from pipeline import layout, paper, params as P
+from pipeline import layout, paper, params as P, seeds as S
 from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.errors import DataError
 from pipeline.metrics import mse_percent
 from pipeline.io import write_json
-from pipeline.models import check_model_params, load_checkpoint
+from pipeline.models import check_model_params, checkpoints, load_checkpoint
 from pipeline.models.inference import NumpyModel
 from pipeline.perception.observed import read_observed
 
@@ -76,7 +76,7 @@ def config_from(prm: P.Params) -> PredictConfig:
 
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file with predict: and cases: sections")
-    parser.add_argument("--model", default="models/mvae.pt", help="checkpoint")
+    parser.add_argument("--model", default="models", help="a folder of checkpoints (seed_<n>.pt: each seed is scored, prediction.json gives the median and spread), or one .pt")
     parser.add_argument("--test", default="data/processed/test.parquet", help="the robot's own held-out samples")
     parser.add_argument("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset (pixels)")
     parser.add_argument("--frames", help="frames.parquet of the babbling: scores within the swing in progress too")
@@ -266,35 +266,21 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
              "multi_step": multi}, one, table)
 
 
-def run(args) -> int:
-    prm = P.load(args.params, check_model_params)
-    cfg = config_from(prm)
-    torch.manual_seed(0)
-    log.info("predict params: %s; model %s", cfg, args.model)
-    norm = Normalisation.load(args.normalisation)
-    model, payload = load_checkpoint(args.model)
+def predict_seed(prm, cfg: PredictConfig, path, args, norm: Normalisation, rows, samples, others) -> tuple[dict, list, list]:
+    """One checkpoint's prediction of every source: (metrics, one-step tables, multi-step tables)."""
+    model, payload = load_checkpoint(path)
     fn = NumpyModel(model)
     in_mask, shift_mask = prm.case_masks[cfg.input_case], prm.case_masks[cfg.shift_case]
-    rows, samples, meta = tables.read_complete(args.test)
-    if not meta.get("sequential"):
-        raise DataError(args.test, "the test table is not sequential (metadata 'sequential' is not true): "
-                                   "multi-step prediction needs rows in time order")
     calibration, scale = None, None
     if cfg.calibrate:
-        if not args.train:
-            P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "
-                      "scale on", str(args.params))
         calibration = std_scale(fn, training_sequence(args.train, in_mask), shift_mask)
         scale = [calibration["std_scale"][c] for c in V_NAMES]
-        log.info("std scale per v channel, fitted on %d one-step predictions of the training pairs: %s",
+        log.info("%s: std scale per v channel, fitted on %d one-step predictions of the training pairs: %s", path,
                  calibration["rows"], {c: round(x, 3) for c, x in calibration["std_scale"].items()})
     sources = [own_sequence(rows, samples.astype(np.int64), in_mask)]
-    for path in args.others:
-        df, info = read_observed(path)
-        sources.append(observed_sequence(info.get("agent") or Path(path).stem, df, norm, in_mask, path))
-    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
-              "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER,
-              "calibration": calibration}
+    for (df, info, opath) in others:
+        sources.append(observed_sequence(info.get("agent") or Path(opath).stem, df, norm, in_mask, opath))
+    result = {"model": str(path), "seed": payload.get("seed"), "others": {}, "calibration": calibration}
     one_tabs, multi_tabs = [], []
     for seq in sources:
         metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale)
@@ -312,11 +298,47 @@ def run(args) -> int:
         one_tabs.append(one)
         multi_tabs.append(multi)
         m1, mh = metrics["one_step"], metrics["multi_step"][str(max(cfg.horizons))]
-        log.info("%s: one step %.3f %% (%.2f px) over %d; %d steps: %.3f %% at the step, %.3f %% on average",
-                 seq.name, m1["mse_percent"], m1["px_mean"], m1["rows"], max(cfg.horizons),
+        log.info("seed %s, %s: one step %.3f %% (%.2f px) over %d; %d steps: %.3f %% at the step, %.3f %% on average",
+                 payload.get("seed"), seq.name, m1["mse_percent"], m1["px_mean"], m1["rows"], max(cfg.horizons),
                  mh.get("mse_percent", float("nan")), mh["mean_to"]["mse_percent"])
+    return result, one_tabs, multi_tabs
+
+
+def run(args) -> int:
+    prm = P.load(args.params, check_model_params)
+    cfg = config_from(prm)
+    torch.manual_seed(0)
+    paths = checkpoints(args.model)
+    log.info("predict params: %s; %d checkpoint(s) of %s", cfg, len(paths), args.model)
+    if cfg.calibrate and not args.train:
+        P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "
+                  "scale on", str(args.params))
+    norm = Normalisation.load(args.normalisation)
+    rows, samples, meta = tables.read_complete(args.test)
+    if not meta.get("sequential"):
+        raise DataError(args.test, "the test table is not sequential (metadata 'sequential' is not true): "
+                                   "multi-step prediction needs rows in time order")
+    others = [(*read_observed(path), path) for path in args.others]
+    per_seed, first = {}, None
+    for path in paths:
+        res, one_tabs, multi_tabs = predict_seed(prm, cfg, path, args, norm, rows, samples, others)
+        key = str(res["seed"] if res["seed"] is not None else Path(path).stem)
+        if key in per_seed:
+            raise DataError(path, f"a second checkpoint of seed {key} (each seed once)")
+        per_seed[key] = res
+        if first is None:
+            first = (key, one_tabs, multi_tabs)
+    medians, spreads = S.combine({k: {"self": v["self"], "others": v["others"]} for k, v in per_seed.items()})
+    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
+              "seeds": list(per_seed), "test": str(args.test), "paper": PAPER,
+              "note": "self and others: the median over seeds of every number (spread: median, min, max, and "
+                      "quartiles from 5 seeds on; per_seed: each seed's own figures)",
+              **medians, "spread": spreads,
+              "per_seed": per_seed}
+    key, one_tabs, multi_tabs = first
     out = Path(args.out_dir)
-    meta_out = {"kind": "prediction", "model": str(args.model), "units": "px", "v": list(V_NAMES)}
+    meta_out = {"kind": "prediction", "model": str(paths[0]), "seed": key, "units": "px", "v": list(V_NAMES),
+                "note": "the first seed's predictions (prediction.json has every seed's scores)"}
     units = {"true": "px", "mean": "px", "std": "px"}
     tables.write_table(out / "one_step.parquet", pd.concat(one_tabs, ignore_index=True), meta_out, units)
     tables.write_table(out / "multi_step.parquet", pd.concat(multi_tabs, ignore_index=True), meta_out, units)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from pipeline import seeds as S
 from pipeline.errors import DataError
 from pipeline.io import field, read_json, write_json, write_text
 from pipeline.paper import TABLE3 as PAPER  # the paper's Table 3: (MSE%, the unit figure it gives)
@@ -56,10 +57,33 @@ def _load(path):
     return read_json(path, dict, "metrics file")  # missing, a folder, not UTF-8, not JSON, not an object
 
 
-def _baselines(block: dict | None) -> dict:
-    """name -> {mse_percent, px_mean} of a prediction's baselines block."""
-    return {k: {"mse_percent": v.get("mse_percent"), "px_mean": v.get("px_mean")}
-            for k, v in (block or {}).items() if v and v.get("mse_percent") is not None}
+def _baselines(block: dict | None, doc: dict | None = None, path: str = "") -> dict:
+    """name -> {mse_percent, px_mean, seeds} of a prediction's baselines block at ``path`` of
+    ``doc`` (``seeds``: each seed's value, from the document's per_seed)."""
+    out = {}
+    for k, v in (block or {}).items():
+        if v and v.get("mse_percent") is not None:
+            out[k] = {"mse_percent": v.get("mse_percent"), "px_mean": v.get("px_mean")}
+            if doc is not None:
+                out[k]["seeds"] = per_seed(doc, f"{path}/{k}/mse_percent")
+    return out
+
+
+def per_seed(doc: dict, path: str) -> list:
+    """The value at ``path`` (a/b/c) in each seed's figures of a stage's metrics (``per_seed``
+    keyed by ``seeds``), or the one value of a document without seeds."""
+    if isinstance(doc.get("per_seed"), dict) and doc.get("seeds"):
+        out = []
+        for k in doc["seeds"]:
+            node = doc["per_seed"].get(str(k), {})
+            for part in path.split("/"):
+                node = node.get(part) if isinstance(node, dict) else None
+            out.append(node)
+        return out
+    node = doc
+    for part in path.split("/"):
+        node = node.get(part) if isinstance(node, dict) else None
+    return [node]
 
 
 def _scale(babbling: dict | None, kind: str):
@@ -90,9 +114,21 @@ class _Table:
         self.babbling = babbling
         self.rows: list[dict] = []
 
-    def add(self, task, measure, paper, ours, units="", versus=None, baselines=None, scale="v") -> dict:
+    def add(self, task, measure, paper, ours, units="", versus=None, baselines=None, scale="v", seeds=None) -> dict:
+        """A row: ``ours`` is the median over seeds, ``seeds`` each seed's value (a baseline's
+        ``seeds`` likewise). A verdict needs the whole range: the model loses to (beats) a
+        baseline only if it does in every seed, paired by seed where the baseline has one value
+        per seed; at or below the paper only if every seed is; else "inside the spread"."""
         baselines = baselines or {}
-        loses = [k for k, b in baselines.items() if ours is not None and b["mse_percent"] < ours]
+        seeds = [x for x in seeds or [] if x is not None] or [ours]
+        loses, beats, inside = [], [], []
+        for k, b in baselines.items():
+            if ours is None:
+                continue
+            ref = [x for x in b.get("seeds") or [] if x is not None] or [b["mse_percent"]]
+            ref = ref if len(ref) == len(seeds) and len(ref) > 1 else b["mse_percent"]
+            v = S.verdict(seeds, ref)
+            (loses if v == S.ABOVE else beats if v == S.BELOW else inside).append(k)
         matches, checked = _scale(self.babbling, scale)
         if ours is None:
             verdict = "not run"
@@ -103,11 +139,13 @@ class _Table:
         elif matches is None:
             verdict = "scale not checked"
         else:
-            verdict = "yes" if ours <= paper[0] else "no"
+            verdict = S.at_or_below(seeds, paper[0])
+        spread = S.spread(seeds) if ours is not None else None
         self.rows.append({"task": task, "measure": measure, "paper": paper[0], "paper_units": paper[1],
-                          "ours": ours, "ours_units": units, "versus": versus, "baselines": baselines,
-                          "loses_to": loses, "scale_matches": matches, "scale_statistics": checked,
-                          "paper_verdict": verdict})
+                          "ours": ours, "ours_units": units, "ours_seeds": seeds if ours is not None else [],
+                          "ours_spread": spread, "versus": versus, "baselines": baselines,
+                          "loses_to": loses, "beats": beats, "inside_spread_of": inside, "scale_matches": matches,
+                          "scale_statistics": checked, "paper_verdict": verdict})
         return self.rows[-1]
 
 
@@ -132,7 +170,8 @@ def _reconstruction_rows(t: _Table, reconstruction, src) -> None:
             phys = block.get("physical", {}).get(f"{tag.split('_')[1]}.{m}")
             if phys:
                 units = f"{phys['mae']:.2f} {phys['unit']} (MAE)"
-            t.add(task, name, PAPER[tag][m], score["median"], units, scale=m)
+            t.add(task, name, PAPER[tag][m], score["median"], units, scale=m,
+                  seeds=(block.get("per_seed") or {}).get(f"{tag}.{m}"))
 
 
 def _self_rows(t: _Table, prediction, src) -> None:
@@ -143,7 +182,8 @@ def _self_rows(t: _Table, prediction, src) -> None:
         return
     one = field(prediction, src, "self/one_step")
     row = t.add(task, "Single step", paper["one_step"], one["mse_percent"], f"{one['px_mean']:.1f} px",
-                baselines=_baselines(one.get("baselines")), scale="prediction")
+                baselines=_baselines(one.get("baselines"), prediction, "self/one_step/baselines"), scale="prediction",
+                seeds=per_seed(prediction, "self/one_step/mse_percent"))
     _calibration(row, one)
     steps = field(prediction, src, "self/multi_step")
     scored = [k for k, v in steps.items() if v.get("mse_percent") is not None]
@@ -154,9 +194,16 @@ def _self_rows(t: _Table, prediction, src) -> None:
     row = t.add(task, f"Multi-step ({h} steps: mean over steps 1-{h}; at step {h})", paper["multi_step_50"],
                 m["mean_to"]["mse_percent"],
                 f"{m['mean_to']['px_mean']:.1f} px; at step {h}: {m['mse_percent']:.2f} % ({m['px_mean']:.1f} px)",
-                baselines=_baselines(m.get("baselines")), scale="prediction")
+                baselines=_baselines(m.get("baselines"), prediction, f"self/multi_step/{h}/baselines"), scale="prediction",
+                seeds=per_seed(prediction, f"self/multi_step/{h}/mean_to/mse_percent"))
     if row["baselines"]:  # the baselines are scored at step h: compare them with ours at step h
-        row["loses_to"] = [k for k, b in row["baselines"].items() if b["mse_percent"] < m["mse_percent"]]
+        at_h = [x for x in per_seed(prediction, f"self/multi_step/{h}/mse_percent") if x is not None] or [m["mse_percent"]]
+        verdicts = {k: S.verdict(at_h, b["seeds"] if len(b["seeds"]) == len(at_h) > 1 and None not in b["seeds"]
+                                 else b["mse_percent"])
+                    for k, b in row["baselines"].items()}
+        row["loses_to"] = [k for k, v in verdicts.items() if v == S.ABOVE]
+        row["beats"] = [k for k, v in verdicts.items() if v == S.BELOW]
+        row["inside_spread_of"] = [k for k, v in verdicts.items() if v == S.INSIDE]
 
 
 def _others_rows(t: _Table, prediction, src) -> None:
@@ -175,7 +222,9 @@ def _others_rows(t: _Table, prediction, src) -> None:
         if outside is not None:
             units += f"; {100 * outside:.1f} % of samples outside the babbled range"
         row = t.add(task, label, paper, other["one_step"]["mse_percent"], units,
-                    baselines=_baselines(other["one_step"].get("baselines")), scale="prediction")
+                    baselines=_baselines(other["one_step"].get("baselines"), prediction,
+                                         f"others/{name}/one_step/baselines"), scale="prediction",
+                    seeds=per_seed(prediction, f"others/{name}/one_step/mse_percent"))
         row["outside_babbled_range"] = outside
         _calibration(row, other["one_step"])
 
@@ -200,18 +249,25 @@ def _imitation_rows(t: _Table, imitation) -> None:
             units += (f"; keys: precision {f2(notes.get('precision'))}, recall {f2(notes.get('recall'))} "
                       f"({len(notes['played'])} played, {len(notes['demonstrated'])} demonstrated)")
         versus, beside = None, {}
+        versus_seeds = None
         if controller == "cartesian":  # a baseline: what counts is that the model's loop beats it
             versus = (runs.get("model") or {}).get("mse_percent")
+            versus_seeds = per_seed(imitation, f"targets/{target}/model/mse_percent")
         else:  # the model's row: every other controller on the same targets beside it
-            beside = {k: {"mse_percent": v["mse_percent"], "px_mean": v.get("px_mean")} for k, v in runs.items()
+            beside = {k: {"mse_percent": v["mse_percent"], "px_mean": v.get("px_mean"),
+                          "seeds": per_seed(imitation, f"targets/{target}/{k}/mse_percent")} for k, v in runs.items()
                       if k != controller and isinstance(v, dict) and v.get("mse_percent") is not None}
-        row = t.add(task, label, PAPER["imitation"][paper], res["mse_percent"], units, versus, beside, scale="imitation")
+        row = t.add(task, label, PAPER["imitation"][paper], res["mse_percent"], units, versus, beside, scale="imitation",
+                    seeds=per_seed(imitation, f"targets/{target}/{controller}/mse_percent"))
+        row["versus_seeds"] = versus_seeds
         for k, v in runs.items():  # keys hit by the baselines too
             if k != controller and isinstance(v, dict) and (v.get("notes") or {}).get("recall") is not None \
                     and k in row["baselines"]:
                 row["baselines"][k]["keys_recall"] = v["notes"]["recall"]
         if notes:  # the paper's robot hit the keys demonstrated: that is part of the cell
             row["keys_recall"] = notes.get("recall")
+            row["keys_recall_seeds"] = per_seed(imitation, f"targets/{target}/{controller}/notes/recall")
+            row["keys_precision_seeds"] = per_seed(imitation, f"targets/{target}/{controller}/notes/precision")
 
 
 def _name(key: str) -> str:
@@ -230,31 +286,55 @@ def _beside(r: dict) -> str:
 
 def _versus_baselines(r: dict) -> str:
     if r.get("versus") is not None:  # the Cartesian row: a baseline itself
+        vs = [x for x in r.get("versus_seeds") or [] if x is not None]
+        if len(vs) > 1 and len(vs) == len(r["ours_seeds"]):
+            v = S.verdict(vs, r["ours_seeds"])
+            word = {S.BELOW: "better in every repetition", S.ABOVE: "not better in any repetition"}.get(v, S.INSIDE)
+            return f"baseline: the model's loop, {r['versus']:.2f} % (median), is {word}"
         return (f"baseline: the model's loop, {r['versus']:.2f} %, is "
                 + ("better" if r["versus"] < r["ours"] else "not better"))
     if not r.get("baselines"):
         return ""
+    parts = []
     if r["loses_to"]:
-        return "**loses to " + ", ".join(_name(k) for k in r["loses_to"]) + "**"
-    return "beats " + ", ".join(_name(k) for k in r["baselines"])
+        parts.append("**loses to " + ", ".join(_name(k) for k in r["loses_to"]) + "** (every seed)")
+    if r.get("inside_spread_of"):
+        parts.append("inside the spread of " + ", ".join(_name(k) for k in r["inside_spread_of"]))
+    if r.get("beats"):
+        parts.append("beats " + ", ".join(_name(k) for k in r["beats"]) + (" (every seed)" if len(r["ours_seeds"]) > 1 else ""))
+    return "; ".join(parts)
 
 
 def _versus_paper(r: dict) -> str:
     verdict = r["paper_verdict"]
-    if r.get("keys_recall") is not None and r["keys_recall"] < 1:  # a miss is a miss on any scale
-        return f"no: not every key demonstrated was hit (recall {r['keys_recall']:.2f})"
+    recalls = [x for x in r.get("keys_recall_seeds") or [r.get("keys_recall")] if x is not None]
+    if recalls and min(recalls) < 1:  # a miss is a miss on any scale
+        if len(recalls) == 1:
+            return f"no: not every key demonstrated was hit (recall {recalls[0]:.2f})"
+        return (f"no: not every key demonstrated was hit (recall {min(recalls):.2f}-{max(recalls):.2f} over "
+                f"{len(recalls)} repetitions)")
     if verdict == "different scale":
         return "different scale"
     return verdict
+
+
+def _ours(r: dict) -> str:
+    """median [min-max] over seeds (%), or the one value."""
+    sp = r.get("ours_spread")
+    if sp and sp.get("n", 1) > 1:
+        return f"{sp['median']:.2f} % [{sp['min']:.2f}-{sp['max']:.2f}]"
+    return f"{r['ours']:.2f} %"
 
 
 def markdown(table: list[dict]) -> str:
     lines = ["# Accuracy summary (the paper's Table 3)", "",
              "MSE% = mean squared error on the [-1, 1] scale / 4 x 100 (relative to the dataset's "
              "ranges); lower is better. Ours: the simulated iCub of this pipeline "
-             "(`dvc repro`); the paper: the real iCub. Beside ours, the simple baselines on the same "
+             "(`dvc repro`), the median over the seeds (repetitions for imitation) with [min-max]; the paper: "
+             "the real iCub. Beside ours, the simple baselines on the same "
              "samples or targets (prediction: hold still, constant velocity; imitation: the Cartesian "
-             "controller and the hand-centre oracle); a row that loses to one says so. \"at or below the "
+             "controller and the hand-centre oracle); a row that loses to one in every seed says so, one "
+             "whose seeds fall on both sides says \"inside the spread\". \"at or below the "
              "paper's\" is a verdict only where the babbling's statistics that set the row's scale "
              "(`reports/metrics/babbling.json`) are within tolerance of the real robot's; elsewhere "
              "\"different scale\".", "",
@@ -269,7 +349,7 @@ def markdown(table: list[dict]) -> str:
         if r["ours"] is None:
             lines.append(f"| {task} | {r['measure']} | {paper} | not run | | | | |")
             continue
-        lines.append(f"| {task} | {r['measure']} | {paper} | {r['ours']:.2f} % | {r['ours_units']} "
+        lines.append(f"| {task} | {r['measure']} | {paper} | {_ours(r)} | {r['ours_units']} "
                      f"| {_beside(r)} | {_versus_baselines(r)} | {_versus_paper(r)} |")
     scored = [r for r in table if r["ours"] is not None and r.get("versus") is None]
     comparable = [r for r in scored if r["paper_verdict"] in ("yes", "no")]

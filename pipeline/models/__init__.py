@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import json
 import pkgutil
+from pathlib import Path
 
 import torch
 
@@ -153,3 +154,17 @@ def model_from_payload(path, payload) -> torch.nn.Module:
 
 
 CHECKPOINT_KEYS = ("model", "config", "state_dict")
+
+
+def checkpoints(where) -> list[Path]:
+    """The checkpoints of ``where``: a folder's ``*.pt`` files (``seed_<n>.pt``, in seed order),
+    or one ``.pt`` file. None found is a DataError naming the path."""
+    where = Path(where)
+    if where.is_dir():
+        found = sorted(where.glob("*.pt"), key=lambda p: (len(p.stem), p.stem))
+        if not found:
+            raise DataError(where, "no checkpoint (*.pt) in this folder (the train stage writes seed_<n>.pt)")
+        return found
+    if not where.exists():
+        raise DataError(where, "no such checkpoint or folder of checkpoints")
+    return [where]

@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pandas as pd
+import pyarrow.parquet as pq
 
 from pipeline import layout
 from pipeline.dataset.tables import TRAJECTORY, read_table
@@ -68,12 +69,23 @@ def prediction_multi_step(path) -> pd.DataFrame:
     return _read(path, PREDICTION_MULTI, "multi-step prediction")
 
 
+def _first_repetition(path, columns, kind) -> pd.DataFrame:
+    """The table's rows of its first repetition (``seed`` column, when it has one: imitate runs
+    one repetition per seed; the figures and recordings draw the first, the metrics hold all)."""
+    df, meta = read_table(path, columns, kind)
+    if "seed" not in pq.read_schema(path).names:  # a table of one repetition, without the column
+        return df
+    seeds = pd.read_parquet(path, columns=["seed"])["seed"].astype(str)
+    first = str((meta.get("seeds") or [seeds.iloc[0] if len(seeds) else None])[0])
+    return df[(seeds == first).to_numpy()].reset_index(drop=True)
+
+
 def imitation(path) -> pd.DataFrame:
-    return _read(path, IMITATION, "imitation trajectories")
+    return _first_repetition(path, IMITATION, "imitation trajectories")
 
 
 def notes(path) -> pd.DataFrame:
-    return _read(path, NOTES, "imitation notes")
+    return _first_repetition(path, NOTES, "imitation notes")
 
 
 def frames(path) -> pd.DataFrame:

@@ -61,6 +61,7 @@ stages:
       - ../../pipeline/params.py
       - ../../pipeline/io.py
       - ../../pipeline/errors.py
+      - ../../pipeline/seeds.py
       - ../../pipeline/metrics.py
       - ../../pipeline/paper.py
     params:

@@ -159,6 +159,7 @@ stages:
         - ../../pipeline/params.py
         - ../../pipeline/io.py
         - ../../pipeline/errors.py
+        - ../../pipeline/seeds.py
         - ../../pipeline/metrics.py
         - ../../pipeline/paper.py
       metrics:

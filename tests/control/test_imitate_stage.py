@@ -42,11 +42,13 @@ def inputs(tmp_path_factory, babbled, small_model):
     tables.write_complete(d / "test.parquet", np.clip(norm.normalise(rows), -1, 1), row_numbers=TEST_PAIRS, sequential=True)
     norm.save(d / "normalisation.json")
     save_checkpoint(d / "mvae.pt", model, {"seed": 0})
+    for seed in (0, 1):  # two repetitions: the same weights, each its own noise streams
+        save_checkpoint(d / "models" / f"seed_{seed}.pt", model, {"seed": seed})
     demo = v[40:48].copy()
     demo[3] = np.nan  # lost for a sample
     observed_table(d / "piano_human.parquet", demo, [{"time": 1.0, "note": 64, "velocity": 80}])
     prm = yaml.safe_load((ROOT / "params.yaml").read_text())
-    prm["imitate"].update({"segments": 2, "segment_steps": 5, "compare_commands": True})
+    prm["imitate"].update({"segments": 2, "segment_steps": 5, "compare_commands": True, "jobs": 1})
     (d / "params.yaml").write_text(yaml.safe_dump(prm, sort_keys=False))
     return d
 
@@ -77,7 +79,7 @@ def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
     traj = pd.read_parquet(d / "out" / "trajectories.parquet")
     cols = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
             *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
-    assert list(traj.columns) == cols
+    assert list(traj.columns) == ["seed", *cols] and set(traj["seed"]) == {"0"}
     assert set(traj["controller"]) == {"model", "cartesian", "cartesian_calibrated", "cartesian_hand_centre"}
     assert m["cartesian"]["cartesian"] == "end_effector" and m["cartesian"]["cartesian_hand_centre"] == "hand_centre"
     assert m["cartesian"]["cartesian_calibrated"] == "calibrated" and m["cartesian"]["calibration"]["frames"] > 10
@@ -88,7 +90,33 @@ def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
     assert (traj[[f"u.{j}" for j in layout.JOINTS]].abs().to_numpy() <= 60.0 + 1e-9).all()
     assert json.loads(pq.read_schema(d / "out" / "trajectories.parquet").metadata[b"pipeline"])["kind"] == "imitation"
     notes = pd.read_parquet(d / "out" / "notes.parquet")
-    assert list(notes.columns) == ["target", "controller", "time", "note", "velocity"]
+    assert list(notes.columns) == ["seed", "target", "controller", "time", "note", "velocity"]
+
+
+def test_every_seed_is_a_repetition_and_the_result_does_not_depend_on_the_processes(inputs, tmp_path):
+    d = inputs
+    prm = yaml.safe_load((d / "params.yaml").read_text())
+    prm["imitate"].update({"compare_commands": False, "segments": 1})
+    docs = {}
+    for jobs in (1, 2):
+        prm["imitate"]["jobs"] = jobs
+        (tmp_path / f"p{jobs}.yaml").write_text(yaml.safe_dump(prm))
+        out = tmp_path / f"o{jobs}"
+        assert main(_args(d, **{"--params": tmp_path / f"p{jobs}.yaml", "--model": d / "models",
+                                "--metrics": out / "m.json", "--out-dir": out})) == 0
+        m = json.loads((out / "m.json").read_text())
+        m.pop("runtime_s")
+        assert m["params"].pop("jobs") == jobs
+        docs[jobs] = m
+        assert pd.read_parquet(out / "trajectories.parquet").equals(pd.read_parquet(tmp_path / "o1" / "trajectories.parquet"))
+    assert docs[1] == docs[2]
+    m = docs[1]
+    assert m["seeds"] == ["0", "1"] and m["repetitions"] == 2
+    each = [m["per_seed"][k]["targets"]["babbling"]["model"]["mse_percent"] for k in m["seeds"]]
+    assert each[0] != each[1]  # the same model, its own tracker-noise streams per repetition
+    spread = m["spread"]["targets"]["babbling"]["model"]["mse_percent"]
+    assert spread["min"] == min(each) and spread["max"] == max(each)
+    assert m["targets"]["babbling"]["model"]["mse_percent"] == pytest.approx(float(np.median(each)))
 
 
 def test_a_missing_demonstration_is_reported_not_silent(inputs, caplog):

@@ -127,7 +127,9 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     assert main(no_train) == 2 and "predict.calibrate" in capsys.readouterr().err
     assert main(args) == 0
     res = json.loads((tmp_path / "prediction.json").read_text())
-    assert res["calibration"]["rows"] == 38 and set(res["calibration"]["std_scale"]) == set(layout.VISION)
+    calib = res["per_seed"]["0"]["calibration"]
+    assert calib["rows"] == 38 and set(calib["std_scale"]) == set(layout.VISION)
+    assert res["seeds"] == ["0"]
     assert set(res["self"]["multi_step"]) == {"1", "10", "20", "50"}
     assert res["self"]["one_step"]["rows"] == 59 + 39  # every start whose next sample is in its run
     assert res["self"]["multi_step"]["50"]["rows"] == 10  # only the first run is long enough
@@ -149,6 +151,36 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     bad[bad.index(str(tmp_path / "piano_human.parquet"))] = str(tmp_path / "frames.parquet")
     assert main(bad) == 2
     assert "not an observed table" in capsys.readouterr().err
+
+
+def test_every_seed_of_a_folder_is_scored_and_the_figures_are_their_medians(tmp_path, rows):
+    models = tmp_path / "models"
+    for seed in (0, 1, 2):
+        save_checkpoint(models / f"seed_{seed}.pt", build_model({"name": "mvae", "activation": "elu"}, seed=seed),
+                        {"seed": seed})
+    runs = np.arange(100, 160)
+    tables.write_complete(tmp_path / "test.parquet", rows[:60], row_numbers=runs, sequential=True)
+    Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 320.0), layout.UNITS).save(tmp_path / "norm.json")
+    write_training(tmp_path / "train.parquet", straight_line(40)[0])
+    args = ["predict", "--params", str(ROOT / "params.yaml"), "--model", str(models), "--test", str(tmp_path / "test.parquet"),
+            "--normalisation", str(tmp_path / "norm.json"), "--train", str(tmp_path / "train.parquet"),
+            "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
+    assert main(args) == 0
+    res = json.loads((tmp_path / "prediction.json").read_text())
+    assert res["seeds"] == ["0", "1", "2"]
+    each = [res["per_seed"][s]["self"]["one_step"]["mse_percent"] for s in res["seeds"]]
+    assert len(set(each)) == 3  # three different models
+    assert res["self"]["one_step"]["mse_percent"] == pytest.approx(float(np.median(each)))
+    spread = res["spread"]["self"]["one_step"]["mse_percent"]
+    assert spread["min"] == min(each) and spread["max"] == max(each) and spread["n"] == 3
+    # the baselines use no model: no spread
+    assert res["spread"]["self"]["one_step"]["baselines"]["hold"]["mse_percent"]["min"] == \
+        res["spread"]["self"]["one_step"]["baselines"]["hold"]["mse_percent"]["max"]
+    # an empty folder is named
+    (tmp_path / "empty").mkdir()
+    bad = list(args)
+    bad[bad.index(str(models))] = str(tmp_path / "empty")
+    assert main(bad) == 2
 
 
 def test_params_are_checked(tmp_path):

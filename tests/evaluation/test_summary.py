@@ -94,8 +94,8 @@ def test_a_row_that_loses_to_a_baseline_says_so_and_the_paper_needs_the_scale():
     assert joints["measure"] == "Joint pos." and joints["paper_verdict"] == "yes" and joints["scale_matches"] is True
     md = S.markdown(table)
     assert ("| Piano playing | 0.64 % (≈ 6 px) | 0.06 % | 0.6 px | hold still 0.040 %; constant velocity 0.070 % "
-            "| **loses to hold still** | different scale |") in md
-    assert "**loses to Cartesian controller, hand-centre oracle**" in md
+            "| **loses to hold still** (every seed); beats constant velocity | different scale |") in md
+    assert "**loses to Cartesian controller, hand-centre oracle** (every seed)" in md
     assert "Losing to a simple baseline: 4 of" in md
     assert "- Prediction of others' motion, Piano playing: x_L 40 %, y_L 50 %" in md
     assert "- Prediction of self motion, Single step: x_L 40 % (30 %), y_L 50 % (20 %)" in md
@@ -104,6 +104,23 @@ def test_a_row_that_loses_to_a_baseline_says_so_and_the_paper_needs_the_scale():
     row = [r for r in winning if r["measure"] == "Single step"][0]
     assert row["loses_to"] == [] and row["paper_verdict"] == "yes"
     assert "| beats hold still, constant velocity | yes |" in S.markdown([row])
+
+
+def test_a_verdict_needs_every_seed_and_otherwise_says_inside_the_spread():
+    pred = prediction()
+    one = {**pred["self"]["one_step"], "baselines": {"hold": {"mse_percent": 0.2, "px_mean": 5.0}}}
+    seeds = {k: {"self": {"one_step": {**one, "mse_percent": v, "baselines": one["baselines"]}}}
+             for k, v in (("0", 0.05), ("1", 0.30), ("2", 0.08))}
+    doc = {**pred, "seeds": ["0", "1", "2"], "per_seed": seeds,
+           "self": {**pred["self"], "one_step": {**one, "mse_percent": 0.08}}}
+    row = [r for r in S.rows(prediction=doc, babbling=babbling()) if r["measure"] == "Single step"][0]
+    hold = one["baselines"]["hold"]["mse_percent"]
+    assert min(0.05, 0.30, 0.08) < hold < 0.30  # one seed above the baseline, two below
+    assert "hold" in row["inside_spread_of"] and "hold" not in row["loses_to"] + row["beats"]
+    assert row["ours_spread"]["min"] == 0.05 and row["ours_spread"]["max"] == 0.30
+    assert row["paper_verdict"] in ("yes", "no", "inside the spread")
+    md = S.markdown([row])
+    assert "0.08 % [0.05-0.30]" in md and "inside the spread of hold still" in md
 
 
 def test_the_stage_reads_files_and_names_a_missing_field(tmp_path, capsys):

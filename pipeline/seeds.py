@@ -1,0 +1,116 @@
+"""Figures over seeds: the median with its range, and verdicts that hold over the whole range.
+
+One seed is a smoke test: a figure a verdict rests on is a median over seeds (or repetitions)
+with its spread. ``spread`` summarises a list of per-seed values; ``combine`` turns per-seed
+metrics documents of one structure into one document of the same structure whose numbers are
+the medians (so that every reader of a one-seed document reads the median unchanged), plus
+the spread of every number; ``verdict`` compares per-seed values with a reference and says
+"below" or "above" only when every seed agrees, else "inside the spread".
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+import numpy as np
+
+MIN_FOR_QUARTILES = 5  # quartiles of fewer values say little: min-max only below this
+
+BELOW, ABOVE, INSIDE = "below", "above", "inside the spread"
+
+
+def _number(x) -> bool:
+    return isinstance(x, Real) and not isinstance(x, bool)
+
+
+def spread(values) -> dict:
+    """median, min, max (and q1, q3 from MIN_FOR_QUARTILES values on) and n, of the finite values."""
+    v = np.asarray([float(x) for x in values if x is not None], dtype=np.float64)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return {"median": None, "min": None, "max": None, "n": 0}
+    out = {"median": float(np.median(v)), "min": float(v.min()), "max": float(v.max()), "n": int(v.size)}
+    if v.size >= MIN_FOR_QUARTILES:
+        q1, q3 = np.percentile(v, [25, 75])
+        out["q1"], out["q3"] = float(q1), float(q3)
+    return out
+
+
+def combine(docs: dict[str, dict]) -> tuple[dict, dict]:
+    """(medians, spreads) of per-seed documents ``{seed: doc}`` that share one structure.
+
+    Every number found at the same place in every document becomes its median in the first
+    result and its ``spread`` in the second (same nesting); anything else (strings, lists,
+    values that differ in type) is taken from the first seed's document and has no spread.
+    A number missing from some seeds is summarised over the seeds that have it."""
+    if not docs:
+        raise ValueError("no per-seed document to combine")
+    items = list(docs.values())
+    return _combine(items)
+
+
+def _combine(items: list):
+    first = items[0]
+    if isinstance(first, dict):
+        med, spr = {}, {}
+        for k, v in first.items():
+            sub = [d[k] for d in items if isinstance(d, dict) and k in d]
+            m, s = _combine(sub)
+            med[k] = m
+            if s is not None and s != {}:
+                spr[k] = s
+        return med, spr
+    if _number(first) and all(_number(x) or x is None for x in items):
+        finite = [float(x) for x in items if x is not None and math.isfinite(float(x))]
+        if not finite:
+            return first, None
+        s = spread(finite)
+        med = s["median"]
+        if isinstance(first, int) and all(isinstance(x, int) for x in items) and float(med).is_integer():
+            med = int(med)
+        return med, s
+    return first, None
+
+
+def verdict(ours, reference) -> str:
+    """"below" when every seed's value is below the reference (one number, or one per seed,
+    paired), "above" when every one is above, else "inside the spread"."""
+    ours = [float(x) for x in ours if x is not None]
+    if not ours:
+        raise ValueError("no value to judge")
+    if _number(reference) or reference is None:
+        refs = [reference] * len(ours)
+    else:
+        refs = [float(r) for r in reference]
+        if len(refs) != len(ours):
+            raise ValueError(f"{len(ours)} values against {len(refs)} references: pair them by seed")
+    if any(r is None for r in refs):
+        raise ValueError("no reference to judge against")
+    if all(o < r for o, r in zip(ours, refs)):
+        return BELOW
+    if all(o > r for o, r in zip(ours, refs)):
+        return ABOVE
+    return INSIDE
+
+
+def at_or_below(ours, reference) -> str:
+    """The paper's verdict ("yes" / "no" / "inside the spread"): yes only if every seed's value
+    is at or below the paper's number, no only if every one is above it."""
+    ours = [float(x) for x in ours if x is not None]
+    if not ours:
+        raise ValueError("no value to judge")
+    if all(o <= reference for o in ours):
+        return "yes"
+    if all(o > reference for o in ours):
+        return "no"
+    return INSIDE
+
+
+def fmt(s: dict | None, digits: int = 3) -> str:
+    """'median [min-max]' (or the value alone for one seed)."""
+    if not s or s.get("median") is None:
+        return "n/a"
+    if s.get("n", 1) <= 1 or s["min"] == s["max"]:
+        return f"{s['median']:.{digits}f}"
+    return f"{s['median']:.{digits}f} [{s['min']:.{digits}f}-{s['max']:.{digits}f}]"
