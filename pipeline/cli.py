@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "observe": ("pipeline.capture.observe", "the robot watches other agents (a pianist, a free hand): one MCAP each"),
     "track": ("pipeline.perception.track", "track the hand in both eyes of a recording; frames.parquet"),
     "dataset": ("pipeline.dataset.build", "frames.parquet -> normalised, split, augmented train/test parquet"),
+    "fetch": ("pipeline.dataset.fetch", "the authors' data files, pinned and checksummed, from a local copy or their repository"),
     "prepare": ("pipeline.dataset.prepare", "turn an authors' .mat file into train/test parquet"),
     "train": ("pipeline.training.train", "train a model on a training parquet"),
     "evaluate": ("pipeline.evaluation.evaluate", "score trained models on a test parquet"),
@@ -39,6 +40,17 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Defaults in the help, once: not for options whose help already says its default or
+    whose default is None (the help then says what happens without it)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default is None or "default" in text.lower():
+            return text
+        return super()._get_help_string(action)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     parser = argparse.ArgumentParser(prog="python -m pipeline", description=__doc__.splitlines()[0])
@@ -52,12 +64,12 @@ def main(argv: list[str] | None = None) -> int:
     name = argv[0]
     module = importlib.import_module(COMMANDS[name][0])
     stage = argparse.ArgumentParser(prog=f"python -m pipeline {name}", description=COMMANDS[name][1],
-                                    formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                    formatter_class=_Help)
     module.add_arguments(stage)
     for action in stage._actions:  # a stage's own subcommands (record <kind>) show defaults too
         if isinstance(action, argparse._SubParsersAction):
             for sub_parser in action.choices.values():
-                sub_parser.formatter_class = argparse.ArgumentDefaultsHelpFormatter
+                sub_parser.formatter_class = _Help
     args = stage.parse_args(argv[1:])
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     logging.getLogger("pipeline").info("%s on %s", name, json.dumps(versions(), sort_keys=True))

@@ -175,10 +175,26 @@ class Validation:
 
 
 @dataclass(frozen=True)
+class Source:
+    """Where the authors' files come from (the `fetch` stage, pipeline/dataset/fetch.py): their
+    public repository at a pinned commit, each file with its sha256; folders searched first."""
+
+    repository: str = "ImperialCollegeLondon/Zambelli2019_RAS_multimodal_VAE"
+    commit: str = "4c74aaab1b96d1522206b26beeceb6420abba83f"  # the commit that added matlab/database/*.mat
+    folder: str = "matlab/database"
+    files: dict = field(default_factory=lambda: {
+        "final_database_train.mat": "f8666bae1ffaab7ba3cf65bad20343a68e80d879e0ff9afe786734adc074b3a3"})
+    local: tuple[str, ...] = ()  # folders (relative to the params file) searched before the download
+    url: str = "https://github.com/{repository}/raw/{commit}/{folder}/{file}"
+    timeout_s: float = 60.0
+
+
+@dataclass(frozen=True)
 class Data:
     train_mat: str
     test_mat: str | None = None  # a separate test file: train on all of train_mat, score this
     validation: Validation = field(default_factory=Validation)
+    source: Source = field(default_factory=Source)
 
 
 @dataclass(frozen=True)
@@ -276,4 +292,10 @@ def load(path, check_model: typing.Callable[[dict, str], None] | None = None) ->
         require(v.by in ("fragments", "samples"), "data.validation.by", "expected 'fragments' or 'samples'", path)
         require(1 <= v.seeds_per_fold <= len(train.seeds), "data.validation.seeds_per_fold",
                 f"expected an integer in [1, {len(train.seeds)}] (the number of train.seeds)", path)
+        src = data.source
+        require(len(src.commit) == 40 and all(c in "0123456789abcdef" for c in src.commit), "data.source.commit",
+                "expected a full 40-digit commit hash (the files are pinned to it)", path)
+        for name, digest in src.files.items():
+            require(isinstance(digest, str) and len(digest) == 64, f"data.source.files.{name}",
+                    "expected the file's sha256 (64 hex digits)", path)
     return Params(cases, model, train, ev, data, raw, path)

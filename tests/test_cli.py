@@ -50,3 +50,16 @@ def test_train_and_evaluate_default_to_the_main_pipeline():
     assert (ev.params, ev.test, ev.models, ev.metrics, ev.table) == (
         "params.yaml", "data/processed/test.parquet", "models",
         "reports/metrics/reconstruction.json", "reports/tables/reconstruction.md")
+
+
+def test_the_help_says_each_default_once(capsys):
+    from pipeline.cli import main
+
+    for command in ("track", "train", "summarise"):
+        try:
+            main([command, "--help"])
+        except SystemExit as exc:
+            assert exc.code == 0
+        out = capsys.readouterr().out
+        assert "(default: None)" not in out and "default ...) (default" not in " ".join(out.split())
+        assert "(default:" in out  # the others still say theirs

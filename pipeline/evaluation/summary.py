@@ -376,6 +376,10 @@ def markdown(table: list[dict]) -> str:
 
 
 def run(args) -> int:
+    if not any((args.reconstruction, args.prediction, args.imitation)):
+        raise DataError(args.table, "no metrics file given: name at least one of --reconstruction (evaluate's "
+                                    "reconstruction.json), --prediction (predict's) or --imitation (imitate's), "
+                                    "as dvc.yaml's summarise stage does")
     docs = [_load(args.reconstruction), _load(args.prediction), _load(args.imitation)]
     table = rows(*docs, sources=(args.reconstruction, args.prediction, args.imitation),
                  babbling=_load(args.babbling))

@@ -2,6 +2,19 @@
 # prediction of self of Table 3). Without data.test_mat: k-fold validation on the training file
 # (fold_<k>); with it: all of the training file against the test file (split "test").
 stages:
+  fetch:
+    cmd: python -m pipeline fetch --params params.yaml --out-dir data/external/zambelli2019 --manifest data/external/fetch.json
+    deps:
+      - ../../pipeline/dataset/fetch.py
+      - ../../pipeline/params.py
+      - ../../pipeline/io.py
+      - ../../pipeline/errors.py
+      - ../../pipeline/layout.py
+    params:
+      - data.source
+    outs:
+      - data/external/zambelli2019/final_database_train.mat
+      - data/external/fetch.json
   prepare:
     cmd: python -m pipeline prepare --params params.yaml --out-dir data
     deps:

@@ -1,9 +1,8 @@
 # The paper's MVAE trained and scored on the authors' real iCub data.
 # Paths are relative to this folder (DVC runs the stages from here).
 data:
-  # the authors' training file (7380 x 56); download it from their public repository
-  # ImperialCollegeLondon/Zambelli2019_RAS_multimodal_VAE, folder matlab/database
-  train_mat: ../../../shared/data/zambelli2019/final_database_train.mat
+  # the authors' training file (7380 x 56), as the fetch stage brings it in (source: below)
+  train_mat: data/external/zambelli2019/final_database_train.mat
   # their sequential test file (1487 x 28) in the same folder. Set: ten seeds train on all of
   # train_mat and the test file is scored (rows 100-1099 and all rows). null: validation below.
   test_mat: null
@@ -15,6 +14,15 @@ data:
     seeds_per_fold: 2   # the first seeds of train.seeds, trained on every fold: 5 x 2 = 10 trainings
     by: fragments       # or samples: a random k-fold of shuffled samples (it flatters: see docs)
     seed: 0
+  # where the fetch stage gets the files: the folders in local first (relative to this file),
+  # else the authors' public repository at the pinned commit; either way the sha256 must match
+  source:
+    repository: ImperialCollegeLondon/Zambelli2019_RAS_multimodal_VAE
+    commit: 4c74aaab1b96d1522206b26beeceb6420abba83f
+    folder: matlab/database
+    files:
+      final_database_train.mat: f8666bae1ffaab7ba3cf65bad20343a68e80d879e0ff9afe786734adc074b3a3
+    local: [../../../shared/data/zambelli2019]   # beside the checkout, where this project's machines keep it
 
 # The paper's Table 1: named masks (present blocks). train: false drops a case from the
 # augmentation (the evaluation still uses all four to build its inputs).

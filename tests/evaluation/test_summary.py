@@ -136,3 +136,11 @@ def test_the_stage_reads_files_and_names_a_missing_field(tmp_path, capsys):
     assert "p.json" in capsys.readouterr().err
     with pytest.raises(DataError, match="no such file"):
         S._load(tmp_path / "absent.json")
+
+
+def test_summarise_without_any_metrics_file_is_a_named_error(tmp_path, capsys):
+    from pipeline.cli import main
+
+    assert main(["summarise", "--table", str(tmp_path / "s.md"), "--json", str(tmp_path / "s.json")]) == 2
+    assert "no metrics file given" in capsys.readouterr().err
+    assert not (tmp_path / "s.md").exists()
