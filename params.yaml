@@ -84,6 +84,52 @@ model:
   activation: elu        # the paper: relu (docs/departures.md)
   sample_latent: false   # the authors sample z while training
   init: torch            # the authors: a narrow uniform
+  # the architecture (the paper's Appendix B, the authors' sizes), every layer a knob for -S
+  encoder_hidden:        # per modality: its encoder's layers
+    q:
+    - 40
+    - 20
+    v:
+    - 40
+    - 20
+    p:
+    - 10
+    - 5
+    s:
+    - 10
+    - 5
+    u:
+    - 40
+    - 20
+  shared_encoder:
+  - 100
+  latent: 28
+  shared_decoder:
+  - 100
+  - 70
+  decoder_slices:        # the last shared-decoder layer sliced per modality (they add up to it)
+    q: 20
+    v: 20
+    p: 5
+    s: 5
+    u: 20
+  decoder_hidden:        # per modality: its decoder's layers (the last: the modality's width)
+    q:
+    - 40
+    - 8
+    v:
+    - 40
+    - 8
+    p:
+    - 10
+    - 2
+    s:
+    - 10
+    - 2
+    u:
+    - 40
+    - 8
+  variance_floor: 0.0001 # added to every predicted variance, as the authors'
 
 train:
   seeds:                 # every figure is a median over these, with its range (imitation: one repetition per seed)
@@ -99,18 +145,22 @@ train:
   weight_decay: 0.0
   input_noise: 0.05      # denoising jitter on observed inputs, decaying with the lr
   input_noise_schedule: lr
+  input_noise_cases: {}  # per case, its own jitter (case: std), else input_noise
+  input_dropout: 0.0     # share of observed inputs set to 0 per row
+  threads: 1             # torch threads per training process
   kl:
-    schedule: constant
+    schedule: constant   # the paper: beta = 0; the authors' code: linear, start 1, end 0, epochs 1000
     start: 0.0
+    end: 0.0
+    epochs: 0
   eval_every: 50
 
 evaluate:
   window:
   - 100
   - 1100
-
-# --- track: hand tracking and the frames table (pipeline/perception/config.py) ----------
 track:
+  # --- hand tracking and the frames table (pipeline/perception/config.py) ---
   tracker: grey_blob     # pipeline/perception/trackers.py: grey colour blob + Lucas-Kanade corners (perception/hand.py)
   touch_threshold: 0.01  # on the mean taxel activation: touch = mean > threshold
   max_chroma: 4          # hand colour: grey, max(RGB) - min(RGB) <= this
@@ -268,18 +318,6 @@ observe:
     min_frequency: 0.02  # Hz
     max_frequency: 0.10  # Hz
     turn_deg:                       # yaw, pitch, roll excursions of the hand
-
-# --- comparison: the paper's Table 4 models on the simulated data (docs/comparison.md) -------
-# Each model's recipe is its params file of the real-data study (studies/icub2019/comparison);
-# this is the main pipeline's cheap schedule. The full study (ten seeds, the recipes' epochs):
-# studies/sim_comparison/run.sh (its own params.yaml: comparison).
     - 30.0
     - 20.0
     - 35.0
-comparison:
-  seeds:                 # the full study: 0-9
-  - 0
-  - 1
-  jobs: 2                # seeds trained at once
-  epochs_scale: 0.125    # x each recipe's epochs (the full study: 1)
-  eval_every:            # held-out scores in dvclive at the last epoch only

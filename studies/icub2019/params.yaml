@@ -5,7 +5,7 @@ data:
   train_mat: data/external/zambelli2019/final_database_train.mat
   # their sequential test file (1487 x 28) in the same folder. Set: ten seeds train on all of
   # train_mat and the test file is scored (rows 100-1099 and all rows). null: validation below.
-  test_mat: null
+  test_mat:
   # Without a test file: k folds of the training file. by: fragments re-chains the shuffled
   # samples in time (a sample's t-1 half is another's t half) and holds out whole fragments, so
   # that no held-out sample has a neighbour in time in training (docs/departures.md).
@@ -20,24 +20,46 @@ data:
     repository: ImperialCollegeLondon/Zambelli2019_RAS_multimodal_VAE
     commit: 4c74aaab1b96d1522206b26beeceb6420abba83f
     folder: matlab/database
-    files:
-      final_database_train.mat: f8666bae1ffaab7ba3cf65bad20343a68e80d879e0ff9afe786734adc074b3a3
-    local: [../../../shared/data/zambelli2019]   # beside the checkout, where this project's machines keep it
+    local:                                       # beside the checkout, where this project's machines keep it
+    - ../../../shared/data/zambelli2019
+    files:                                       # name: sha256
+      final_database_train.mat: 
+        f8666bae1ffaab7ba3cf65bad20343a68e80d879e0ff9afe786734adc074b3a3
 
 # The paper's Table 1: named masks (present blocks). train: false drops a case from the
 # augmentation (the evaluation still uses all four to build its inputs).
 cases:
   complete:
-    present: [q_t, q_prev, v_t, v_prev, p_t, p_prev, s_t, s_prev, u_t, u_prev]
+    present:
+    - q_t
+    - q_prev
+    - v_t
+    - v_prev
+    - p_t
+    - p_prev
+    - s_t
+    - s_prev
+    - u_t
+    - u_prev
     train: true
   previous_only:
-    present: [q_prev, v_prev, p_prev, s_prev, u_prev]
+    present:
+    - q_prev
+    - v_prev
+    - p_prev
+    - s_prev
+    - u_prev
     train: true
   imitation:
-    present: [q_prev, v_t, v_prev]
+    present:
+    - q_prev
+    - v_t
+    - v_prev
     train: true
   vision_only:
-    present: [v_t, v_prev]
+    present:
+    - v_t
+    - v_prev
     train: true
 
 model:
@@ -47,7 +69,17 @@ model:
   init: torch            # PyTorch's default; the authors' narrow uniform trains slower (docs/departures.md)
 
 train:
-  seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+  seeds:
+  - 0
+  - 1
+  - 2
+  - 3
+  - 4
+  - 5
+  - 6
+  - 7
+  - 8
+  - 9
   jobs: 2
   epochs: 1000
   batch_size: 256
@@ -67,4 +99,6 @@ train:
   eval_every: 50
 
 evaluate:
-  window: [100, 1100]    # rows 100-1099 of a sequential test file, the authors' window
+  window:                # rows 100-1099 of a sequential test file, the authors' window
+  - 100
+  - 1100
