@@ -47,7 +47,7 @@ TRAJECTORY_UNITS = {"time": "s", "target.v": "px", "v": "px", "v_true": "px", "q
 
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file (imitate:, babble:, track:, cases:)")
-    parser.add_argument("--model", default="models", help="a folder of checkpoints (seed_<n>.pt: each seed's model "
+    parser.add_argument("--model", default="models/mvae", help="a folder of checkpoints (seed_<n>.pt: each seed's model "
                         "runs every target, with its own tracker-noise streams: one repetition per seed), or one .pt")
     parser.add_argument("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset")
     parser.add_argument("--frames", default="data/processed/frames.parquet", help="babbling frames (targets, start poses)")

@@ -30,7 +30,7 @@ log = logging.getLogger(__name__)
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file (evaluate:, cases:)")
     parser.add_argument("--test", default="data/processed/test.parquet", help="complete test table")
-    parser.add_argument("--models", default="models", help="a folder of *.pt (seed_<n>.pt), or one .pt file")
+    parser.add_argument("--models", default="models/mvae", help="a folder of *.pt (seed_<n>.pt), or one .pt file")
     parser.add_argument("--metrics", default="reports/metrics/reconstruction.json", help="scores (JSON)")
     parser.add_argument("--table", default="reports/tables/reconstruction.md", help="scores beside the paper's (markdown)")
     parser.add_argument("--splits", help="a folder of <split>/test.parquet (the study's prepare): each split's "

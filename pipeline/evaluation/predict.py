@@ -76,13 +76,13 @@ def config_from(prm: P.Params) -> PredictConfig:
 
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file with predict: and cases: sections")
-    parser.add_argument("--model", default="models", help="a folder of checkpoints (seed_<n>.pt: each seed is scored, prediction.json gives the median and spread), or one .pt")
+    parser.add_argument("--model", default="models/mvae", help="a folder of checkpoints (seed_<n>.pt: each seed is scored, prediction.json gives the median and spread), or one .pt")
     parser.add_argument("--test", default="data/processed/test.parquet", help="the robot's own held-out samples")
     parser.add_argument("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset (pixels)")
-    parser.add_argument("--frames", help="frames.parquet of the babbling: scores within the swing in progress too")
-    parser.add_argument("--train", help="the training table (augmented): predict.calibrate fits the std's scale "
+    parser.add_argument("--frames", default="data/processed/frames.parquet", help="frames.parquet of the babbling: scores within the swing in progress too")
+    parser.add_argument("--train", default="data/processed/train.parquet", help="the training table (augmented): predict.calibrate fits the std's scale "
                                         "on its complete pairs, re-chained in time")
-    parser.add_argument("--others", nargs="*", default=[], metavar="PARQUET",
+    parser.add_argument("--others", nargs="*", default=["data/processed/others/piano_human.parquet", "data/processed/others/free_motion.parquet"], metavar="PARQUET",
                         help="observed tables of other agents (named by their file stem)")
     parser.add_argument("--metrics", default="reports/metrics/prediction.json", help="scores (JSON)")
     parser.add_argument("--out-dir", default="reports/predictions", help="one_step.parquet and multi_step.parquet")

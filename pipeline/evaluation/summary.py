@@ -43,16 +43,16 @@ BASELINE_NAMES = {"hold": "hold still", "constant_velocity": "constant velocity"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--reconstruction", help="reconstruction.json of `evaluate`")
-    parser.add_argument("--prediction", help="prediction.json of `predict`")
-    parser.add_argument("--imitation", help="imitation.json of `imitate`")
-    parser.add_argument("--babbling", help="babbling.json of `babbling-stats`: which rows are on the paper's scale")
+    parser.add_argument("--reconstruction", default="reports/metrics/reconstruction.json", help="('' to leave out) reconstruction.json of `evaluate`")
+    parser.add_argument("--prediction", default="reports/metrics/prediction.json", help="('' to leave out) prediction.json of `predict`")
+    parser.add_argument("--imitation", default="reports/metrics/imitation.json", help="('' to leave out) imitation.json of `imitate`")
+    parser.add_argument("--babbling", default="reports/metrics/babbling.json", help="babbling.json of `babbling-stats`: which rows are on the paper's scale")
     parser.add_argument("--table", default="reports/tables/summary.md", help="the table (markdown)")
     parser.add_argument("--json", default="reports/metrics/summary.json", help="the table's cells as JSON")
 
 
 def _load(path):
-    if path is None:
+    if not path:  # None or '': left out
         return None
     return read_json(path, dict, "metrics file")  # missing, a folder, not UTF-8, not JSON, not an object
 

@@ -31,7 +31,7 @@ def add_arguments(parser) -> None:
         p.add_argument("--out", default=f"reports/recordings/{kind}.rrd", help="the .rrd to write")
         if kind == "reconstruction":
             p.add_argument("--test", default="data/processed/test.parquet", help="complete test table")
-            p.add_argument("--model", default="models/mvae.pt", help="checkpoint")
+            p.add_argument("--model", default="models/mvae/seed_0.pt", help="checkpoint")
             p.add_argument("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset")
         elif kind == "prediction":
             p.add_argument("--one-step", default="reports/predictions/one_step.parquet", help="one-step predictions of `predict`")

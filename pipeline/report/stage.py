@@ -48,15 +48,15 @@ def add_arguments(parser) -> None:
     a("--out", default="reports/README.md", help="the page to write")
     a("--figures", default="reports/figures", help="folder of the PNG figures")
     a("--test", default="data/processed/test.parquet", help="complete test table (the reconstruction figure)")
-    a("--model", default="models/mvae.pt", help="checkpoint (the reconstruction figure)")
+    a("--model", default="models/mvae/seed_0.pt", help="checkpoint (the reconstruction figure)")
     a("--normalisation", default="data/processed/normalisation.json", help="normalisation.json of the dataset")
     a("--frames", default="data/processed/frames.parquet", help="the babbling's frames (the self-exploration figure)")
     a("--babbling", default="reports/metrics/babbling.json",
       help="the babbling's statistics beside the real robot's, with tolerance verdicts (the scale checks)")
     a("--reconstruction", default="reports/metrics/reconstruction.json", help="metrics of `evaluate`")
     a("--summary", default="reports/metrics/summary.json", help="the Table 3 cells (`summarise`)")
-    a("--comparison", default="reports/metrics/comparison.json", help="JSON of `compare`")
-    a("--comparison-params", default="data/comparison/params", help="the compared models' params (their epochs)")
+    a("--comparison", default="studies/sim_comparison/reports/comparison.json", help="JSON of `compare` (the simulated comparison, optional)")
+    a("--comparison-params", default="studies/sim_comparison/runs/params", help="the compared models' params (their epochs)")
     a("--tracking", default="reports/metrics/tracking.json", help="metrics of `track` on the babbling")
     a("--tracking-others", nargs="*", default=["reports/metrics/tracking_piano_human.json",
                                                "reports/metrics/tracking_free_motion.json"],

@@ -31,7 +31,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file (model:, train:, cases:)")
     parser.add_argument("--train", default="data/processed/train.parquet", help="augmented training table")
     parser.add_argument("--test", default="data/processed/test.parquet", help="complete held-out table, scored every eval_every epochs")
-    parser.add_argument("--out-dir", default="models", help="checkpoints go to <out-dir>/seed_<n>.pt")
+    parser.add_argument("--out-dir", default="models/mvae", help="checkpoints go to <out-dir>/seed_<n>.pt")
     parser.add_argument("--out", help="with a single seed: write the checkpoint here instead of <out-dir>/seed_<n>.pt")
     parser.add_argument("--live-dir", default="dvclive", help="dvclive logs (training curves), one folder per seed")
     parser.add_argument("--seed", type=int, action="append", help="train only these seeds (default: train.seeds)")
