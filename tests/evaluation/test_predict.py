@@ -123,7 +123,7 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
             "--normalisation", str(tmp_path / "norm.json"), "--others", str(tmp_path / "piano_human.parquet"),
             "--train", str(tmp_path / "train.parquet"),
             "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
-    no_train = [a for a in args if a not in ("--train", str(tmp_path / "train.parquet"))]
+    no_train = [a if a != str(tmp_path / "train.parquet") else "" for a in args]
     assert main(no_train) == 2 and "predict.calibrate" in capsys.readouterr().err
     assert main(args) == 0
     res = json.loads((tmp_path / "prediction.json").read_text())
