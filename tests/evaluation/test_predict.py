@@ -121,7 +121,7 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     write_training(tmp_path / "train.parquet", straight_line(40)[0])
     args = ["predict", "--params", str(ROOT / "params.yaml"), "--model", str(ckpt), "--test", str(tmp_path / "test.parquet"),
             "--normalisation", str(tmp_path / "norm.json"), "--others", str(tmp_path / "piano_human.parquet"),
-            "--train", str(tmp_path / "train.parquet"),
+            "--train", str(tmp_path / "train.parquet"), "--frames", "",
             "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
     no_train = [a if a != str(tmp_path / "train.parquet") else "" for a in args]
     assert main(no_train) == 2 and "predict.calibrate" in capsys.readouterr().err
@@ -164,6 +164,7 @@ def test_every_seed_of_a_folder_is_scored_and_the_figures_are_their_medians(tmp_
     write_training(tmp_path / "train.parquet", straight_line(40)[0])
     args = ["predict", "--params", str(ROOT / "params.yaml"), "--model", str(models), "--test", str(tmp_path / "test.parquet"),
             "--normalisation", str(tmp_path / "norm.json"), "--train", str(tmp_path / "train.parquet"),
+            "--frames", "", "--others",
             "--metrics", str(tmp_path / "prediction.json"), "--out-dir", str(tmp_path / "pred")]
     assert main(args) == 0
     res = json.loads((tmp_path / "prediction.json").read_text())
