@@ -45,10 +45,10 @@ def test_help_shows_defaults(capsys):
 def test_train_and_evaluate_default_to_the_main_pipeline():
     train = parser_of("train").parse_args([])
     assert (train.params, train.train, train.test, train.out_dir, train.live_dir) == (
-        "params.yaml", "data/processed/train.parquet", "data/processed/test.parquet", "models", "dvclive")
+        "params.yaml", "data/processed/train.parquet", "data/processed/test.parquet", "models/mvae", "dvclive")
     ev = parser_of("evaluate").parse_args([])
     assert (ev.params, ev.test, ev.models, ev.metrics, ev.table) == (
-        "params.yaml", "data/processed/test.parquet", "models",
+        "params.yaml", "data/processed/test.parquet", "models/mvae",
         "reports/metrics/reconstruction.json", "reports/tables/reconstruction.md")
 
 

@@ -127,7 +127,8 @@ def test_the_stage_reads_files_and_names_a_missing_field(tmp_path, capsys):
     for name, doc in (("r", reconstruction()), ("p", prediction()), ("i", imitation())):
         (tmp_path / f"{name}.json").write_text(json.dumps(doc))
     args = ["summarise", "--reconstruction", str(tmp_path / "r.json"), "--prediction", str(tmp_path / "p.json"),
-            "--imitation", str(tmp_path / "i.json"), "--table", str(tmp_path / "s.md"), "--json", str(tmp_path / "s.json")]
+            "--imitation", str(tmp_path / "i.json"), "--babbling", "", "--table", str(tmp_path / "s.md"),
+            "--json", str(tmp_path / "s.json")]
     assert main(args) == 0
     assert (tmp_path / "s.md").read_text().startswith("# Accuracy summary")
     assert len(json.loads((tmp_path / "s.json").read_text())["rows"]) == 17
@@ -141,6 +142,16 @@ def test_the_stage_reads_files_and_names_a_missing_field(tmp_path, capsys):
 def test_summarise_without_any_metrics_file_is_a_named_error(tmp_path, capsys):
     from pipeline.cli import main
 
-    assert main(["summarise", "--table", str(tmp_path / "s.md"), "--json", str(tmp_path / "s.json")]) == 2
+    assert main(["summarise", "--reconstruction", "", "--prediction", "", "--imitation", "", "--table",
+                 str(tmp_path / "s.md"), "--json", str(tmp_path / "s.json")]) == 2
     assert "no metrics file given" in capsys.readouterr().err
+    # typed alone, it reads the pipeline's files: here there are none, and it says which
+    import os
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        assert main(["summarise"]) == 2
+    finally:
+        os.chdir(cwd)
+    assert "reports/metrics/reconstruction.json" in capsys.readouterr().err
     assert not (tmp_path / "s.md").exists()
