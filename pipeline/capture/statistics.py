@@ -212,29 +212,36 @@ def read_recording(path) -> dict[str, np.ndarray]:
     from pipeline.capture.reading import iter_messages
 
     rows: dict[str, dict[int, object]] = {t: {} for t in TOPICS}
-    try:
-        for topic, t, msg in iter_messages(path, topics=list(TOPICS)):
-            rows[topic][t] = msg
-    except FileNotFoundError:
-        raise DataError(path, "no such file") from None
-    except Exception as exc:  # a file that is not MCAP, or truncated
-        raise DataError(path, f"not a readable MCAP recording ({type(exc).__name__}: {exc})") from None
+    for topic, t, msg in iter_messages(path, topics=list(TOPICS)):  # a damaged file is a DataError
+        rows[topic][t] = msg
     missing = [t for t in TOPICS if not rows[t]]
     if missing:
         raise DataError(path, f"no messages on {', '.join(missing)}; expected a babbling recording")
     times = sorted(set.intersection(*(set(rows[t]) for t in TOPICS)))
     if len(times) < 10:
         raise DataError(path, f"{len(times)} complete samples; at least 10 needed")
-    u = np.array([rows["/joint_commands"][t]["velocity_deg_s"] for t in times], dtype=float)
-    q = np.degrees([_arm_positions(rows["/joint_states"][t], path) for t in times])
-    v = np.full((len(times), 4), np.nan)
-    for i, t in enumerate(times):
-        gt = rows["/ground_truth/hand"][t]
-        for e, eye in enumerate(("left", "right")):
-            if gt[eye]["in_view"]:
-                v[i, 2 * e:2 * e + 2] = gt[eye]["u"], gt[eye]["v"]
-    touch = np.array([bool(rows["/touch"][t]["touch"]) for t in times])
-    sound = np.array([bool(rows["/piano/keys"][t]["sounding"]) for t in times])
+    topic, t = "", 0
+    try:
+        topic = "/joint_commands"
+        u = np.array([[float(x) for x in rows[topic][t]["velocity_deg_s"]] for t in times], dtype=float)
+        if u.ndim != 2 or u.shape[1] != len(JOINTS):
+            raise ValueError(f"velocity_deg_s holds {u.shape[1:] or 'no'} values, expected {len(JOINTS)}")
+        topic = "/joint_states"
+        q = np.degrees([_arm_positions(rows[topic][t], path) for t in times])
+        topic = "/ground_truth/hand"
+        v = np.full((len(times), 4), np.nan)
+        for i, t in enumerate(times):
+            gt = rows[topic][t]
+            for e, eye in enumerate(("left", "right")):
+                if gt[eye]["in_view"]:
+                    v[i, 2 * e:2 * e + 2] = float(gt[eye]["u"]), float(gt[eye]["v"])
+        topic = "/touch"
+        touch = np.array([bool(rows[topic][t]["touch"]) for t in times])
+        topic = "/piano/keys"
+        sound = np.array([bool(rows[topic][t]["sounding"]) for t in times])
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise DataError(path, f"topic '{topic}': a message does not hold what the capture writes "
+                              f"({type(exc).__name__}: {exc})", column=topic) from None
     return {"u": u, "q": q, "v": v, "touch": touch, "sound": sound}
 
 

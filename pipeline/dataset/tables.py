@@ -142,7 +142,15 @@ def read_table(path, columns: list[str], kind: str, kinds: dict[str, str] | None
     for c in columns:
         if kinds is None and column_kinds([c]).get(c) in ("int", "bool", "string") and table.column(c).null_count:
             raise DataError(path, f"column '{c}' has {table.column(c).null_count} empty (null) values", column=c)
-    return table.to_pandas(), meta
+    try:
+        df = table.to_pandas()
+    except Exception as exc:  # the schema's pandas metadata damaged
+        raise DataError(path, f"not a readable parquet file: its pandas metadata is damaged ({type(exc).__name__})") from None
+    lost = [c for c in columns if c not in df.columns]
+    if lost:
+        raise DataError(path, f"not a readable parquet file: column '{lost[0]}' is in its schema but not in its data "
+                              "(damaged metadata)", column=lost[0])
+    return df, meta
 
 
 def _read(path, columns: list[str], kind: str) -> tuple[pd.DataFrame, dict]:

@@ -12,6 +12,8 @@ gets that row's numbers; ``--paper-row label=row`` maps any other label to one (
 
 from __future__ import annotations
 
+import json
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +29,8 @@ CASE_LABELS = {"forward_model": "forward", "inverse_model": "inverse", "imitatio
 # Table 4 of the paper: median, Q1, Q3 (MSE%) over 10 trainings, and the methods its rows name
 PAPER = paper.TABLE4
 PAPER_NAMES = paper.TABLE4_NAMES
+
+log = logging.getLogger(__name__)
 
 
 def add_arguments(parser) -> None:
@@ -60,8 +64,10 @@ def _train_seconds(metrics: dict, metrics_path: Path) -> list[float]:
 
     seconds = []
     for ckpt in metrics.get("checkpoints", []):
+        if not isinstance(ckpt, str):
+            continue
         for path in (Path(ckpt), metrics_path.parent.parent / ckpt):
-            if path.exists():
+            if path.is_file():
                 try:
                     payload = torch.load(path, map_location="cpu", weights_only=True)
                     seconds.append(float(payload["train_seconds"]))
@@ -71,26 +77,60 @@ def _train_seconds(metrics: dict, metrics_path: Path) -> list[float]:
     return seconds
 
 
+AUTO_ORDER = "a test file's window (rows_<a>_<b>), else validation, else all"
+
+
+def row_set(path, sets: dict, rows: str) -> str:
+    """The row set of ``scores`` to read: ``rows``, or with ``auto`` the first of AUTO_ORDER the
+    file has; a file without it is a DataError naming the file and the key."""
+    if rows != "auto":
+        if rows not in sets:
+            raise DataError(path, f"no row set {rows!r} under 'scores'; the file has {sorted(sets)}", column=f"scores/{rows}")
+        return rows
+    chosen = next((k for k in sets if k.startswith("rows_")), None)
+    chosen = chosen or next((k for k in ("validation", "all") if k in sets), None)
+    if chosen is None:
+        raise DataError(path, f"no row set to score under 'scores' (expected {AUTO_ORDER}); the file has {sorted(sets)}",
+                        column="scores")
+    return chosen
+
+
+def _per_seed(path, block, rows: str, case: str) -> list[float]:
+    where = f"scores/{rows}/per_seed/{case}"
+    per_seed = block.get("per_seed") if isinstance(block, dict) else None
+    if not isinstance(per_seed, dict) or case not in per_seed:
+        raise DataError(path, f"no per-seed scores for {case!r} (expected a list of numbers at '{where}')", column=where)
+    values = per_seed[case]
+    if (not isinstance(values, list) or not values
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in values)):
+        raise DataError(path, f"'{where}' is {json.dumps(values)[:60]}, expected a non-empty list of finite numbers "
+                              "(one MSE% per seed)", column=where)
+    return [float(v) for v in values]
+
+
 def model_row(label: str, path, rows: str, paper_row: str | None) -> dict:
     path = Path(path)
     if not path.exists():
         raise DataError(path, "no such metrics file")
     metrics = read_json(path, dict, "metrics file of `evaluate`")  # missing, a folder, not JSON, not an object
     sets = metrics.get("scores", {})
-    if rows == "auto":
-        rows = next((k for k in sets if k.startswith("rows_")), "validation" if "validation" in sets else "all")
-    if rows not in sets:
-        raise DataError(path, f"no row set {rows!r}; the file has {sorted(sets)}")
+    if not isinstance(sets, dict):
+        raise DataError(path, f"'scores' is {type(sets).__name__}, expected an object of row sets (evaluate's metrics)",
+                        column="scores")
+    rows = row_set(path, sets, rows)
     block = sets[rows]
-    scores = {}
-    for case in CASES:
-        if case not in block.get("per_seed", {}):
-            raise DataError(path, f"no per-seed scores for {case!r}")
-        scores[case] = summarise(block["per_seed"][case])
+    per_seed = {case: _per_seed(path, block, rows, case) for case in CASES}
+    seeds = metrics.get("seeds", [])
+    if not isinstance(seeds, list):
+        raise DataError(path, f"'seeds' is {type(seeds).__name__}, expected a list", column="seeds")
+    if not isinstance(metrics.get("checkpoints", []), list):
+        raise DataError(path, "'checkpoints' is not a list", column="checkpoints")
     seconds = _train_seconds(metrics, path)
+    n_rows = block.get("rows")
     return {
-        "label": label, "metrics": str(path), "seeds": metrics.get("seeds", []), "rows": block.get("rows"),
-        "scores": scores, "per_seed": {c: block["per_seed"][c] for c in CASES},
+        "label": label, "metrics": str(path), "seeds": seeds, "row_set": rows,
+        "rows": n_rows if isinstance(n_rows, int) and not isinstance(n_rows, bool) else None,
+        "scores": {c: summarise(v) for c, v in per_seed.items()}, "per_seed": per_seed,
         "paper_row": paper_row,
         "paper": ({c: dict(zip(("median", "q1", "q3"), PAPER[paper_row][c])) for c in CASES}
                   if paper_row else None),
@@ -100,6 +140,9 @@ def model_row(label: str, path, rows: str, paper_row: str | None) -> dict:
 
 def build(models: list[tuple[str, str]], paper_rows: dict[str, str] | None = None, rows: str = "all",
           title: str = "Comparison") -> dict:
+    """The table's cells. Every model is scored on the same row set: ``rows``, or with ``auto``
+    the one the first file has by AUTO_ORDER (named in the table); a file without it, or
+    whose ``auto`` choice differs, is a DataError naming it."""
     paper_rows = paper_rows or {}
     for label, row in paper_rows.items():
         if row != "none" and row not in PAPER:
@@ -107,8 +150,15 @@ def build(models: list[tuple[str, str]], paper_rows: dict[str, str] | None = Non
     out = []
     for label, path in models:
         row = paper_rows.get(label, label if label in PAPER else None)
-        out.append(model_row(label, path, rows, None if row == "none" else row))
-    return {"title": title, "rows": rows, "cases": list(CASES), "unit": "MSE%", "models": out}
+        m = model_row(label, path, rows if not out else out[0]["row_set"], None if row == "none" else row)
+        out.append(m)
+    chosen = out[0]["row_set"]
+    note = None
+    if chosen != "all":
+        note = (f"scored on the row set '{chosen}'" + (f" ({AUTO_ORDER}; the files have no 'all')" if rows == "auto" else ""))
+        log.warning("compare: %s", note)
+    return {"title": title, "rows": chosen, "rows_requested": rows, "rows_note": note, "cases": list(CASES),
+            "unit": "MSE%", "models": out}
 
 
 def fmt(s: dict | None) -> str:
@@ -126,7 +176,8 @@ def markdown(result: dict) -> str:
         + " | train s / seed |"
     lines = [f"# {result['title']}", "",
              f"MSE% = mean squared error on the [-1, 1] scale / 4 x 100; median [Q1; Q3] over seeds; "
-             f"rows scored: {result['rows']} ({models[0]['rows']} rows). Forward: input previous_only, "
+             f"rows scored: {result['rows']} ({models[0]['rows']} rows)"
+             + (f"; {result['rows_note']}" if result.get("rows_note") else "") + ". Forward: input previous_only, "
              "scored on q_t v_t p_t s_t; inverse: input vision_only, scored on u_t; imitation: input "
              "imitation, scored on q_t v_t p_t s_t. Bold: the lowest median of ours in a column.", "",
              head, "|---|---|" + "---|---|" * len(CASES) + "---|"]

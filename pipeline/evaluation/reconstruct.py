@@ -43,8 +43,8 @@ def load_rows(path) -> np.ndarray:
         raise DataError(path, f"unsupported extension '{ext}'; expected .npy, .csv, .parquet or .mat")
     if x.ndim != 2 or x.shape[1] != layout.DIM or len(x) == 0:
         raise DataError(path, f"shape {x.shape}; expected N x {layout.DIM} rows in the layout")
-    if not np.issubdtype(x.dtype, np.number):
-        raise DataError(path, f"dtype {x.dtype} is not numeric")
+    if not np.issubdtype(x.dtype, np.number) or np.issubdtype(x.dtype, np.complexfloating):
+        raise DataError(path, f"dtype {x.dtype} is not real numbers; expected N x {layout.DIM} numbers")
     x = x.astype(np.float64)
     check_rows(path, x, allow_missing=True)
     return x.astype(np.float32)
@@ -65,6 +65,8 @@ def _read_csv(path: Path) -> np.ndarray:
         if missing:
             raise DataError(path, f"missing column '{missing[0]}'", column=missing[0])
         df = df[list(layout.CHANNELS)]
+    if len(df) == 0:
+        raise DataError(path, f"no rows; expected N x {layout.DIM} rows in the layout")
     for i, c in enumerate(df.columns):
         if not pd.api.types.is_numeric_dtype(df[c]):
             bad = pd.to_numeric(df[c], errors="coerce").isna() & df[c].notna()

@@ -129,8 +129,8 @@ def model_from_payload(path, payload) -> torch.nn.Module:
     try:
         from_dict(config_cls, payload["config"], "config", str(path))  # keys and types, as params.yaml's
         model = cls(config_cls.from_dict(payload["config"]))
-    except (ParamError, TypeError, ValueError) as exc:
-        problem = exc.problem if isinstance(exc, ParamError) else str(exc)
+    except (ParamError, TypeError, ValueError, KeyError) as exc:  # KeyError: a part of a nested option missing
+        problem = exc.problem if isinstance(exc, ParamError) else (f"no key {exc}" if isinstance(exc, KeyError) else str(exc))
         where = f"'{exc.key}': " if isinstance(exc, ParamError) else ""
         raise DataError(path, f"the checkpoint's config does not build a {payload['model']} model: {where}{problem}",
                         column="config") from None

@@ -14,11 +14,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from mcap.reader import make_reader
 
-from pipeline.capture.reading import decoders
+from pipeline.capture import reading
 from pipeline.errors import DataError
-from pipeline.io import check_input
 from pipeline.layout import EYES, JOINTS, SIDE, URDF_JOINTS  # noqa: F401 (EYES, SIDE: read as R.EYES, R.SIDE)
 
 # topic -> schema name the capture writes (docs/simulation.md)
@@ -40,24 +38,11 @@ def image_topic(eye: str) -> str:
 
 
 def check(path, topics=None) -> dict:
-    """The file's summary checked against SCHEMAS: {topic: message count}, metadata by name."""
+    """The file's index checked against SCHEMAS: {topic: message count}, metadata by name. A
+    file whose summary is lost is read from its complete records (pipeline.capture.reading)."""
     topics = list(SCHEMAS) if topics is None else list(topics)
-    check_input(path, "MCAP recording")  # missing, a folder or unreadable: a DataError
-    try:
-        with open(path, "rb") as f:
-            reader = make_reader(f, decoder_factories=decoders())
-            summary = reader.get_summary()
-            if summary is None:
-                raise DataError(path, "no summary section: the file is truncated or was not finished")
-            metadata = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
-    except FileNotFoundError:
-        raise DataError(path, "no such file") from None
-    except DataError:
-        raise
-    except Exception as exc:  # the mcap reader raises several types on a damaged file
-        raise DataError(path, f"not a readable MCAP file, truncated or damaged ({type(exc).__name__}: {exc})") from None
-    found = {c.topic: c for c in summary.channels.values()}
-    counts = dict((summary.statistics.channel_message_counts if summary.statistics else {}) or {})
+    idx = reading.index(path)  # missing, a folder, unreadable, not MCAP or damaged: a DataError
+    found = idx.topics()
     out = {}
     for topic in topics:
         if topic not in found:
@@ -66,24 +51,15 @@ def check(path, topics=None) -> dict:
                 continue
             raise DataError(path, f"topic '{topic}' is missing", column=topic)
         ch = found[topic]
-        schema = summary.schemas.get(ch.schema_id)
-        name = schema.name if schema else "(none)"
+        name = idx.schema_name(ch) or "(none)"
         if name != SCHEMAS[topic]:
             raise DataError(path, f"topic '{topic}' has schema '{name}', expected '{SCHEMAS[topic]}'", column=topic)
-        out[topic] = counts.get(ch.id, 0)
-    return {"counts": out, "metadata": metadata}
+        out[topic] = idx.counts.get(ch.id, 0)
+    return {"counts": out, "metadata": idx.metadata}
 
 
 def _iter(path, topics):
-    try:
-        with open(path, "rb") as f:
-            reader = make_reader(f, decoder_factories=decoders())
-            for _, channel, message, decoded in reader.iter_decoded_messages(topics=topics, log_time_order=True):
-                yield channel.topic, message.log_time, decoded
-    except DataError:
-        raise
-    except Exception as exc:
-        raise DataError(path, f"cannot read topics {topics} ({type(exc).__name__}: {exc})") from None
+    yield from reading.iter_messages(path, topics)  # a damaged message is a DataError naming it
 
 
 def iter_images(path, eye: str):
