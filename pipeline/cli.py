@@ -9,8 +9,11 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import errno
 import logging
+import signal
 import sys
+import threading
 
 from pipeline import io, outputs
 from pipeline.errors import PipelineError
@@ -61,16 +64,37 @@ def main(argv: list[str] | None = None) -> int:
     args = stage.parse_args(argv[1:])
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s")
     logging.getLogger("pipeline").info("%s on %s", name, json.dumps(versions(), sort_keys=True))
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None  # unwinds as Ctrl-C does
     try:
         outputs.check(name, args)  # a folder in the way fails now, not after the work
         with io.transaction():  # all or nothing: a stage that fails leaves every output as it was
             return int(module.run(args) or 0)
+    except Terminated:
+        print("terminated (SIGTERM): no output written, temporary files removed", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    except KeyboardInterrupt:
+        print("interrupted (SIGINT): no output written, temporary files removed", file=sys.stderr)
+        return 128 + signal.SIGINT
     except PipelineError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # a file or folder that cannot be read or written, met past the checks
-        print(f"error: {io.describe(exc)}", file=sys.stderr)
+        if exc.errno == errno.ENOSPC:
+            print(f"error: {exc.filename or '(file)'}: the disk is full (no space left on the device); "
+                  "nothing was written", file=sys.stderr)
+        else:
+            print(f"error: {io.describe(exc)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread: unwinds like Ctrl-C (temporary files removed, the
+    stage's outputs put back, workers stopped); the CLI exits with 143."""
+
+
+def _terminate(signum, frame):
+    raise Terminated()

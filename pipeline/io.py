@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import errno
 import hashlib
 import json
 import os
@@ -289,17 +290,42 @@ def finish(tmp, final) -> None:
             tx.put(tmp, final)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise OutputError(final, exc.strerror or str(exc)) from None
+        raise OutputError(final, DISK_FULL if disk_full(exc, final.parent) else exc.strerror or str(exc)) from None
+
+
+DISK_FULL = "the disk is full (no space left on the device): nothing written there, the temporary file removed"
+
+
+def disk_full(exc: BaseException, where) -> bool:
+    """``exc`` (raised while writing in the folder ``where``) is the disk being full: ENOSPC, or a
+    library's own error (torch's 'file write failed', arrow's IOError) on a device with no space."""
+    if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return True
+    if "No space left on device" in str(exc):
+        return True
+    if isinstance(exc, (OSError, RuntimeError)):  # torch's writer says only "unexpected pos ..."
+        try:
+            st = os.statvfs(where)
+        except OSError:
+            return False
+        return st.f_bavail * st.f_frsize < 64 * 1024  # less than a few blocks left
+    return False
 
 
 @contextlib.contextmanager
 def atomic_path(final: str | os.PathLike):
     """Yield a temporary path beside ``final``; rename it to ``final`` only on success (at the
-    end of the current transaction, if there is one)."""
+    end of the current transaction, if there is one). A full disk is an OutputError naming
+    ``final``; the temporary file is removed whatever the error (Ctrl-C, SIGTERM too)."""
     final = prepare_output(final)
     tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
     try:
         yield tmp
+    except (OSError, RuntimeError) as exc:
+        tmp.unlink(missing_ok=True)
+        if disk_full(exc, final.parent):
+            raise OutputError(final, DISK_FULL) from None
+        raise
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

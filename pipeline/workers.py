@@ -58,6 +58,8 @@ def _init(parent_pid: int, initializer: str | None, initargs) -> None:
     """First thing in a worker: die with the parent; only then import the stage's modules
     (torch, OpenCV: seconds on a busy machine) and run its initializer."""
     die_with_parent(parent_pid)
+    # Ctrl-C reaches the whole process group: the parent stops the workers (and reports once)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if initializer is not None:
         module, _, name = initializer.partition(":")
         fn = importlib.import_module(module)

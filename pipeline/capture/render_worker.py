@@ -142,10 +142,10 @@ class ParallelRenderer:
             self._send.send(None)
         except (BrokenPipeError, OSError):
             pass
-        try:
-            self._proc.wait(timeout=10)
+        try:  # it exits at once on None; a capture interrupted mid-frame does not wait for it
+            self._proc.wait(timeout=2)
         except subprocess.TimeoutExpired:
-            self._proc.terminate()
+            self._proc.kill()
             self._proc.wait()
         self._send.close()
         self._recv_conn.close()
@@ -159,7 +159,10 @@ def make_renderer(config: SceneConfig, fmt: str, quality: int, parallel: bool):
 if __name__ == "__main__":
     from pipeline.workers import die_with_parent
 
+    import signal
+
     die_with_parent(int(sys.argv[3]))  # a capture killed leaves no renderer behind
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the group: the capture closes us
     _serve_fds = (int(sys.argv[1]), int(sys.argv[2]))
     try:
         _serve(_Duplex(Connection(_serve_fds[0], writable=False), Connection(_serve_fds[1], readable=False)))
