@@ -246,7 +246,10 @@ def _recover(path, size: int) -> Index:
     idx = Index(str(path), schemas, channels, counts, metadata, attachments, 0, start, end, recovered=True,
                 lost=lost, lost_at_least=at_least, stopped=why or "the summary section is missing or damaged",
                 in_order=in_order, size=size)
-    lost_text = f"{lost} messages lost" if lost is not None else f"at least {at_least} messages lost (the number expected is unknown)"
+    events = sorted(ch.topic for ch in channels.values() if ch.topic in EVENT_TOPICS)
+    after = f" (and any on {', '.join(events)} after the last one recovered: events are not counted ahead)" if events else ""
+    lost_text = (f"{lost} messages lost{after}" if lost is not None
+                 else f"at least {at_least} messages lost (the number expected is unknown)")
     log.warning("%s: no intact summary (%s): recovered %d complete messages, %s", path, idx.stopped,
                 idx.message_count, lost_text)
     return idx

@@ -117,3 +117,36 @@ def test_a_bad_model_argument_is_an_error(tmp_path):
                            out=str(tmp_path / "c.md"), json=str(tmp_path / "c.json"), chart="")
     with pytest.raises(PipelineError, match="LABEL=VALUE"):
         compare.run(args)
+
+
+def test_a_file_without_the_all_row_set_is_scored_on_the_one_it_has_and_says_so(tmp_path, capsys):
+    from pipeline.cli import main
+
+    a = metrics_file(tmp_path / "a.json", [1.0, 2.0, 3.0], [2.0] * 3, [1.5] * 3, rows="validation")
+    out = tmp_path / "out"
+    rc = main(["compare", "--model", f"mvae={a}", "--out", str(out / "c.md"), "--json", str(out / "c.json"),
+               "--chart", ""])
+    assert rc == 0
+    table = (out / "c.md").read_text()
+    assert "rows scored: validation (369 rows); scored on the row set 'validation'" in table
+    assert "the files have no 'all'" in table
+    assert json.loads((out / "c.json").read_text())["rows"] == "validation"
+    # a second file without that row set: refused by name, nothing written
+    b = metrics_file(tmp_path / "b.json", [1.0] * 3, [2.0] * 3, [1.5] * 3, rows="all")
+    out2 = tmp_path / "out2"
+    rc = main(["compare", "--model", f"mvae={a}", "--model", f"vae={b}", "--out", str(out2 / "c.md"),
+               "--json", str(out2 / "c.json"), "--chart", str(out2 / "c.svg")])
+    err = capsys.readouterr().err
+    assert rc == 2 and f"error: {b} (column scores/validation): no row set 'validation'" in err, err
+    assert not out2.exists() or not any(out2.iterdir())
+    # a file with no row set compare knows: refused by name
+    c = metrics_file(tmp_path / "c.json", [1.0] * 3, [2.0] * 3, [1.5] * 3, rows="other")
+    rc = main(["compare", "--model", f"x={c}", "--out", str(out2 / "c.md"), "--json", str(out2 / "c.json"),
+               "--chart", ""])
+    assert rc == 2 and f"error: {c} (column scores): no row set to score" in capsys.readouterr().err
+
+
+def test_per_seed_scores_that_are_not_numbers_are_named(tmp_path):
+    a = metrics_file(tmp_path / "a.json", [1.0, "x", 3.0], [2.0] * 3, [1.5] * 3)
+    with pytest.raises(DataError, match="scores/all/per_seed/forward_model.*expected a non-empty list of finite numbers"):
+        compare.build([("a", str(a))])
