@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator
 
 from mcap.decoder import DecoderFactory as McapDecoderFactory
-from mcap.exceptions import EndOfFile
+from mcap.exceptions import EndOfFile, RecordLengthLimitExceeded
 from mcap.reader import FOOTER_SIZE, SeekingReader
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import MAGIC_SIZE, StreamReader
@@ -85,6 +85,8 @@ class Index:
 def _damage(exc: BaseException) -> str:
     if isinstance(exc, EndOfFile) or (isinstance(exc, struct.error) and "unpack requires" in str(exc)):
         return "the file ends inside a record (truncated)"
+    if isinstance(exc, RecordLengthLimitExceeded):  # the limit is the file's size
+        return f"a record is longer than the rest of the file: truncated or damaged ({exc})"
     text = str(exc).splitlines()[0][:160] if str(exc) else ""
     return f"{type(exc).__name__}{': ' + text if text else ''}"
 
