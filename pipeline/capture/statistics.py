@@ -72,6 +72,25 @@ TOLERANCE = {
 }
 
 
+# Which parameter of the simulator was chosen to hit each statistic (docs/simulation.md): a
+# statistic the twin was tuned to match is no evidence that the twin is as hard as the robot.
+# Every statistic above was; a verdict against the paper needs a held-out check instead.
+TUNED = {
+    "autocorrelation_lag1.u": "babble.cycle_length, babble.sine (the robot's half sines of 10 samples)",
+    "autocorrelation_lag1.v": "babble.pattern, babble.reach (out-and-back, chosen on the lag-1 of q and u)",
+    "autocorrelation_lag1.q": "babble.pattern, babble.reach (out-and-back, chosen on the lag-1 of q and u)",
+    "autocorrelation_lag5.u": "babble.cycle_length",
+    "sign_change_interval.u": "babble.cycle_length",
+    "share.touch": "babble.keyboard_position (the key tops' height)",
+    "share.sound": "piano.ON_FRACTION (a note sounds at 0.9 of the key travel) and babble.keyboard_position",
+    "range.q": "babble.joint_limits",
+    "range.v": "babble.joint_limits, babble.eye_tilt, babble.eye_version",
+    "range.u": "babble.u_max",
+    "hold_mse_percent.v": "track.noise_px (chosen from this and the constant-velocity figure)",
+    "constant_velocity_mse_percent.v": "track.noise_px (chosen from this and the hold-still figure)",
+}
+
+
 # --- the statistics ----------------------------------------------------------------------
 def _2d(x) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
@@ -189,7 +208,7 @@ def verdicts(stats: dict) -> dict:
         kind, size = TOLERANCE[key]
         out[key] = {**entry, "authors": list(ref) if isinstance(ref, tuple) else ref,
                     "source": source, "tolerance": {"kind": kind, "size": size},
-                    "accepted": [lo, hi], "in_tolerance": bool(ok)}
+                    "accepted": [lo, hi], "in_tolerance": bool(ok), "tuned_by": TUNED.get(key)}
     return out
 
 
@@ -274,7 +293,12 @@ def report(series: dict, source: str, tracked=None, tracked_source: str = "") ->
         doc["exact_projection"] = {k: exact[k] for k in V_KEYS}
     doc.update({"statistics": checked,
                 "all_in_tolerance": all(e["in_tolerance"] for e in checked.values()),
-                "out_of_tolerance": [k for k, e in checked.items() if not e["in_tolerance"]]})
+                "out_of_tolerance": [k for k, e in checked.items() if not e["in_tolerance"]],
+                "tuned": [k for k, e in checked.items() if e.get("tuned_by")],
+                "held_out": [k for k, e in checked.items() if not e.get("tuned_by")],
+                "note": "tuned: statistics a parameter of the simulator was chosen to match (tuned_by); "
+                        "being in tolerance is then by construction, not a sign that the twin is as hard "
+                        "as the robot"})
     return doc
 
 

@@ -86,13 +86,20 @@ def per_seed(doc: dict, path: str) -> list:
     return [node]
 
 
+TUNED = "tuned"  # the statistics that set the row's scale were tuned to the robot's: no evidence
+
+
 def _scale(babbling: dict | None, kind: str):
-    """(matches: True/False/None when babbling.json is not given, the statistics checked)."""
+    """(matches: True / False / None when babbling.json is not given / TUNED when every
+    statistic that sets the scale was a target of the simulator's tuning, the statistics)."""
     keys = SCALE[kind]
     if babbling is None:
         return None, keys
     stats = babbling.get("statistics", {})
-    return all(stats.get(k, {}).get("in_tolerance", False) for k in keys), keys
+    ok = all(stats.get(k, {}).get("in_tolerance", False) for k in keys)
+    if ok and all(stats.get(k, {}).get("tuned_by") for k in keys):
+        return TUNED, keys
+    return ok, keys
 
 
 def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", ""), babbling=None) -> list[dict]:
@@ -134,6 +141,8 @@ class _Table:
             verdict = "not run"
         elif matches is False:
             verdict = "different scale"
+        elif matches == TUNED:
+            verdict = "not judged (tuned scale)"
         elif paper[0] is None:
             verdict = "not in the paper"
         elif matches is None:
@@ -315,6 +324,8 @@ def _versus_paper(r: dict) -> str:
                 f"{len(recalls)} repetitions)")
     if verdict == "different scale":
         return "different scale"
+    if verdict == "not judged (tuned scale)":
+        return "not judged: the scale statistics were tuned to the robot's"
     return verdict
 
 

@@ -52,8 +52,9 @@ def _truthy(x) -> bool:
     return False
 
 
-def statistics(babbling: dict | None) -> dict[str, bool]:
-    """path -> within tolerance, for every statistic of babbling.json (see the module's note)."""
+def statistics(babbling: dict | None, tuned: dict | None = None) -> dict[str, bool]:
+    """path -> within tolerance, for every statistic of babbling.json (see the module's note);
+    ``tuned`` (given) collects path -> the parameter the simulator was tuned with to hit it."""
     out: dict[str, bool] = {}
 
     def walk(node, path):
@@ -62,6 +63,8 @@ def statistics(babbling: dict | None) -> dict[str, bool]:
         keys = [k for k in VERDICT_KEYS if k in node]
         if keys and path:
             out["/".join(path)] = _truthy(node[keys[0]])
+            if tuned is not None and node.get("tuned_by"):
+                tuned["/".join(path)] = node["tuned_by"]
             return
         for k, v in node.items():
             walk(v, [*path, str(k)])
@@ -82,10 +85,15 @@ def check(babbling: dict | None, modality: str, source: str = "reports/metrics/b
     name = what.removeprefix("the ")
     if babbling is None:
         return Check(modality, False, f"{what} not checked: `{source}` not written", f"{name}: not checked")
-    found = {p: ok for p, ok in statistics(babbling).items()
+    tuned: dict = {}
+    found = {p: ok for p, ok in statistics(babbling, tuned).items()
              if (t := _tokens(p)) & set(names) and any(any(k in w for k in kinds) for w in t)}
     if not found:
         return Check(modality, False, f"{what} not among the statistics of `{source}`", f"{name}: not checked")
+    if all(p in tuned for p in found):  # a target of the tuning is no evidence
+        return Check(modality, False, f"{what} was tuned to the robot's ({'; '.join(sorted({tuned[p] for p in found}))}): "
+                                      "in tolerance by construction, not a held-out check",
+                     f"{name}: tuned, not held out")
     bad = [p for p, ok in found.items() if not ok]
     if bad:
         return Check(modality, False, f"{what} out of tolerance (`{source}`: {', '.join(sorted(bad))})",
@@ -104,6 +112,8 @@ def versus_paper(ours, paper, checks_: list[Check], reference: str) -> str:
     if ours is None or paper is None:
         return "-"
     failed = [c for c in checks_ if not c.ok]
+    if failed and all("tuned" in c.short for c in failed):
+        return f"not judged: the twin was tuned to the robot's scale ({'; '.join(c.short for c in failed)})"
     if failed or not checks_:
         return f"{DIFFERENT} ({'; '.join(c.short for c in failed) or 'no scale check'})"
     word = "at or below" if ours <= paper else "above"

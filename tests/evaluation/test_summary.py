@@ -155,3 +155,22 @@ def test_summarise_without_any_metrics_file_is_a_named_error(tmp_path, capsys):
         os.chdir(cwd)
     assert "reports/metrics/reconstruction.json" in capsys.readouterr().err
     assert not (tmp_path / "s.md").exists()
+
+
+def test_a_verdict_resting_on_a_tuned_statistic_is_not_given():
+    from pipeline.capture.statistics import TUNED
+    from pipeline.report import verdicts as VD
+
+    tuned = {"statistics": {k: {**v, "tuned_by": TUNED[k]} for k, v in babbling()["statistics"].items()}}
+    table = S.rows(reconstruction(), babbling=tuned)
+    joints = table[0]
+    assert joints["measure"] == "Joint pos." and joints["paper_verdict"] == "not judged (tuned scale)"
+    assert "not judged: the scale statistics were tuned" in S.markdown([joints])
+    # the same statistics held out (no tuned_by): a verdict
+    assert S.rows(reconstruction(), babbling=babbling())[0]["paper_verdict"] == "yes"
+    # the page's verdicts: the same rule
+    c = VD.check({"statistics": {"range.q": {"in_tolerance": True, "tuned_by": "babble.joint_limits"}}}, "q")
+    assert not c.ok and "tuned" in c.short
+    assert VD.versus_paper(0.1, 0.46, [c], "Table 2").startswith("not judged")
+    held = VD.check({"statistics": {"range.q": {"in_tolerance": True}}}, "q")
+    assert held.ok and VD.versus_paper(0.1, 0.46, [held], "Table 2").startswith("at or below")

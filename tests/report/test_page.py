@@ -102,8 +102,8 @@ def inputs(small, tmp_path_factory):
                  "--normalisation", str(small["norm"]), "--metrics", str(p["metrics"] / "reconstruction.json"),
                  "--table", str(p["tables"] / "reconstruction.md")]) == 0
     assert main(["predict", *base, "--model", str(small["model"]), "--test", str(small["test"]),
-                 "--normalisation", str(small["norm"]), "--out-dir", str(p["pred"]),
-                 "--metrics", str(p["metrics"] / "prediction.json")]) == 0
+                 "--normalisation", str(small["norm"]), "--out-dir", str(p["pred"]), "--frames", "", "--train", "",
+                 "--others", "--metrics", str(p["metrics"] / "prediction.json")]) == 0
     # an other agent: predict's own output for self, copied under another source name (the
     # observed tables' schema belongs to the observe stage)
     import pandas as pd
@@ -130,7 +130,8 @@ def inputs(small, tmp_path_factory):
     write(d / "frames.parquet", babbling_frames())
     assert main(["summarise", "--reconstruction", str(p["metrics"] / "reconstruction.json"),
                  "--prediction", str(p["metrics"] / "prediction.json"), "--imitation", str(p["metrics"] / "imitation.json"),
-                 "--table", str(p["tables"] / "summary.md"), "--json", str(p["metrics"] / "summary.json")]) == 0
+                 "--babbling", "", "--table", str(p["tables"] / "summary.md"),
+                 "--json", str(p["metrics"] / "summary.json")]) == 0
     study = d / "study" / "reports"
     study.mkdir(parents=True)
     (study / "metrics.json").write_text(json.dumps(study_metrics()))
