@@ -47,6 +47,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--prediction", default="reports/metrics/prediction.json", help="('' to leave out) prediction.json of `predict`")
     parser.add_argument("--imitation", default="reports/metrics/imitation.json", help="('' to leave out) imitation.json of `imitate`")
     parser.add_argument("--babbling", default="reports/metrics/babbling.json", help="babbling.json of `babbling-stats`: which rows are on the paper's scale")
+    parser.add_argument("--study", default="studies/icub2019/reports/metrics.json",
+                        help="the real-data study's metrics (the same code on the authors' data), read when it "
+                             "exists: its cell beside each simulated one, with the sim-to-real ratio ('' for none)")
     parser.add_argument("--table", default="reports/tables/summary.md", help="the table (markdown)")
     parser.add_argument("--json", default="reports/metrics/summary.json", help="the table's cells as JSON")
 
@@ -102,15 +105,45 @@ def _scale(babbling: dict | None, kind: str):
     return ok, keys
 
 
-def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", ""), babbling=None) -> list[dict]:
+def real_cells(study: dict | None) -> tuple[dict, str]:
+    """The real-data study's cells (name -> MSE%) and what they are: the validation folds' means,
+    or the medians on the test file's window; ({}, why) without the study."""
+    if not study:
+        return {}, "the real-data study has not run"
+    if "validation" in study:
+        cells = dict(study["validation"].get("mean", {}))
+        what = "the real-data study: mean over its validation folds"
+    else:
+        name = next((k for k in study.get("scores", {}) if k.startswith("rows_")), "all")
+        cells = {k: v["median"] for k, v in study.get("scores", {}).get(name, {}).get("summary", {}).items()}
+        what = f"the real-data study: median on the authors' test file ({name})"
+    one = (study.get("prediction") or {}).get("one_step", {}).get("median")
+    if one is not None:
+        cells["prediction_self.one_step"] = one
+    return cells, what
+
+
+CELL_OF_ROW = {("Prediction of self motion", "Single step"): "prediction_self.one_step"}
+
+
+def rows(reconstruction=None, prediction=None, imitation=None, sources=("", "", ""), babbling=None,
+         study=None) -> list[dict]:
     """The table's rows: task, measure, paper (MSE%, units), ours (MSE%, units), the baselines
-    beside ours and those ours loses to, and whether the row is on the paper's scale."""
+    beside ours and those ours loses to, whether the row is on the paper's scale, and the same
+    code's cell on the authors' real data with the sim-to-real ratio (``study``)."""
     t = _Table(babbling)
     rec_src, pred_src, imi_src = sources
     _reconstruction_rows(t, reconstruction, rec_src)
     _self_rows(t, prediction, pred_src)
     _others_rows(t, prediction, pred_src)
     _imitation_rows(t, imitation)
+    cells, what = real_cells(study)
+    for r in t.rows:
+        cell = r.get("cell") or CELL_OF_ROW.get((r["task"], r["measure"].split(" (")[0]))
+        real = cells.get(cell) if cell else None
+        r["real"] = real
+        r["real_is"] = what if real is not None else None
+        r["sim_to_real"] = (r["ours"] / real) if (real and r["ours"] is not None) else None
     return t.rows
 
 
@@ -179,8 +212,9 @@ def _reconstruction_rows(t: _Table, reconstruction, src) -> None:
             phys = block.get("physical", {}).get(f"{tag.split('_')[1]}.{m}")
             if phys:
                 units = f"{phys['mae']:.2f} {phys['unit']} (MAE)"
-            t.add(task, name, PAPER[tag][m], score["median"], units, scale=m,
-                  seeds=(block.get("per_seed") or {}).get(f"{tag}.{m}"))
+            row = t.add(task, name, PAPER[tag][m], score["median"], units, scale=m,
+                        seeds=(block.get("per_seed") or {}).get(f"{tag}.{m}"))
+            row["cell"] = f"{tag}.{m}"
 
 
 def _self_rows(t: _Table, prediction, src) -> None:
@@ -350,18 +384,19 @@ def markdown(table: list[dict]) -> str:
              "(`reports/metrics/babbling.json`) are within tolerance of the real robot's; elsewhere "
              "\"different scale\".", "",
              "| task | measure | paper | ours | ours, in units | baselines (MSE%) | against the baselines "
-             "| at or below the paper's |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| at or below the paper's | the same code on the robot's data (sim / real) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     last = None
     for r in table:
         task = r["task"] if r["task"] != last else ""
         last = r["task"]
         paper = "-" if r["paper"] is None else f"{r['paper']:.2f} %" + (f" ({r['paper_units']})" if r["paper_units"] else "")
         if r["ours"] is None:
-            lines.append(f"| {task} | {r['measure']} | {paper} | not run | | | | |")
+            lines.append(f"| {task} | {r['measure']} | {paper} | not run | | | | | |")
             continue
+        real = "" if r.get("real") is None else f"{r['real']:.2f} % ({r['sim_to_real']:.2f})"
         lines.append(f"| {task} | {r['measure']} | {paper} | {_ours(r)} | {r['ours_units']} "
-                     f"| {_beside(r)} | {_versus_baselines(r)} | {_versus_paper(r)} |")
+                     f"| {_beside(r)} | {_versus_baselines(r)} | {_versus_paper(r)} | {real} |")
     scored = [r for r in table if r["ours"] is not None and r.get("versus") is None]
     comparable = [r for r in scored if r["paper_verdict"] in ("yes", "no")]
     met = sum(r["paper_verdict"] == "yes" and (r.get("keys_recall") is None or r["keys_recall"] >= 1)
@@ -372,6 +407,14 @@ def markdown(table: list[dict]) -> str:
                   f"({len(scored) - len(comparable)} on a different or unchecked scale; {not_run} not run). "
                   f"Losing to a simple baseline: {len(losing)} of {len(scored)}"
                   + (" (" + "; ".join(f"{r['task']}, {r['measure']}" for r in losing) + ")" if losing else "") + "."]
+    paired = [r for r in scored if r.get("sim_to_real") is not None]
+    if paired:
+        easier = [r for r in paired if r["sim_to_real"] < 1]
+        ratios = sorted(r["sim_to_real"] for r in paired)
+        lines += ["", f"The same code on the robot's data ({paired[0]['real_is']}): the twin's error is lower in "
+                      f"{len(easier)} of {len(paired)} cells (sim / real {ratios[0]:.2f} to {ratios[-1]:.2f}, median "
+                      f"{ratios[len(ratios) // 2]:.2f}): where the ratio is under 1 the simulated robot is easier "
+                      "than the real one, and its figure says less about the robot than the real-data cell does."]
     calib = [r for r in scored if r.get("within_1std")]
     if calib:
         lines += ["", "Calibration of the one-step prediction: share of true values inside the predicted "
@@ -392,10 +435,11 @@ def run(args) -> int:
                                     "reconstruction.json), --prediction (predict's) or --imitation (imitate's), "
                                     "as dvc.yaml's summarise stage does")
     docs = [_load(args.reconstruction), _load(args.prediction), _load(args.imitation)]
+    study = _load(args.study) if args.study and Path(args.study).exists() else None  # another pipeline's output
     table = rows(*docs, sources=(args.reconstruction, args.prediction, args.imitation),
-                 babbling=_load(args.babbling))
+                 babbling=_load(args.babbling), study=study)
     inputs = {"reconstruction": args.reconstruction, "prediction": args.prediction, "imitation": args.imitation,
-              "babbling": args.babbling}
+              "babbling": args.babbling, "study": args.study if study is not None else None}
     log.info("summary of %s", inputs)
     write_json(args.json, {"inputs": inputs, "rows": table})
     text = markdown(table)

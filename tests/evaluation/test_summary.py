@@ -174,3 +174,16 @@ def test_a_verdict_resting_on_a_tuned_statistic_is_not_given():
     assert VD.versus_paper(0.1, 0.46, [c], "Table 2").startswith("not judged")
     held = VD.check({"statistics": {"range.q": {"in_tolerance": True}}}, "q")
     assert held.ok and VD.versus_paper(0.1, 0.46, [held], "Table 2").startswith("at or below")
+
+
+def test_the_same_codes_real_data_cell_stands_beside_with_the_ratio():
+    study = {"validation": {"mean": {"reconstruction_complete.q": 0.2, "forward_model": 0.9}},
+             "prediction": {"one_step": {"median": 0.1}}}
+    table = S.rows(reconstruction(), prediction(), study=study)
+    q = table[0]
+    assert q["real"] == 0.2 and q["sim_to_real"] == pytest.approx(0.1 / 0.2) and "validation folds" in q["real_is"]
+    one = [r for r in table if r["measure"] == "Single step"][0]
+    assert one["real"] == 0.1 and one["sim_to_real"] == pytest.approx(0.5)
+    md = S.markdown(table)
+    assert "0.20 % (0.50)" in md and "the twin's error is lower in 2 of 2 cells" in md
+    assert all(r["real"] is None for r in S.rows(reconstruction()))  # no study: nothing beside
