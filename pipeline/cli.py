@@ -39,6 +39,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "compare": ("pipeline.evaluation.compare", "Table 4 (forward / inverse / imitation) of several models' metrics, the paper's numbers beside"),
     "record": ("pipeline.report.record_stage", "a rerun recording (.rrd) of reconstruction, prediction, imitation or tracking"),
     "report": ("pipeline.report.stage", "the paper's figures (PNG) and the one-page report reports/README.md"),
+    "experiments": ("pipeline.experiments", "`dvc exp show`, readable: the params that differ and the headline metrics"),
     "headline": ("pipeline.headline", "the headline metrics of a run (Tables 2-4, the tracker), small, for `dvc exp show`"),
 }
 

@@ -24,7 +24,7 @@ from tests.project_imports import PACKAGE, ROOT, imports_with_lines
 ORDER = (
     "errors", "paper", "layout", "io", "provenance", "workers", "outputs", "params", "metrics", "seeds",
     "dataset", "simulation", "capture", "perception", "models", "training", "evaluation", "control",
-    "report", "comparison", "headline", "cli", "__main__",
+    "report", "comparison", "headline", "experiments", "cli", "__main__",
 )
 
 Graph = dict[str, dict[str, list[str]]]  # unit -> imported unit -> where ("file:line")
