@@ -15,6 +15,14 @@ robot knows of its own body: in the simulator the capture's ``/ground_truth/hand
 which are exactly that), on a calibration part of the capture; the rest of the capture is
 held out and scored. It is then applied unchanged, in the same tracker, to every other
 capture (other agents, the imitation loop): nothing of those captures is ever fitted.
+
+No step goes through BLAS or LAPACK (numpy's ``@``, ``dot``, ``linalg.solve``): OpenBLAS picks
+its kernels by CPU, and kernels of other widths add the products in another order, so the
+coefficients' last bits, hence v's, changed with the machine (``OPENBLAS_CORETYPE=Haswell``,
+``SkylakeX`` and ``Sandybridge`` gave three frames tables). The products and the solve below
+(``products``, ``solve_spd``) are elementwise IEEE operations and numpy's own sums over a fixed
+axis, whose order depends on the arrays' shapes alone: the same bits on every CPU
+(tests/perception/test_blas_independence.py).
 """
 
 from __future__ import annotations
@@ -28,6 +36,44 @@ from pipeline.perception.hand import SHAPE_FIELDS
 FORMAT = "pipeline.perception.centre/1"
 IMAGE = (320.0, 240.0)  # px, the eyes' image size (the features are centred on it)
 _I = {k: i for i, k in enumerate(SHAPE_FIELDS)}
+
+
+def products(a, b) -> np.ndarray:
+    """``a @ b.T`` for a (p x n) and b (q x n) in a fixed order, without BLAS: entry (i, j) is
+    numpy's pairwise sum along a row of the products a[i] * b[j], whose order depends on n
+    alone (not on the CPU's vector width, as a BLAS kernel's does)."""
+    a, b = np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64)
+    out = np.empty((len(a), len(b)))
+    if len(a) <= len(b):  # loop over the shorter side; each entry is the same row sum either way
+        for i in range(len(a)):
+            out[i] = (a[i] * b).sum(axis=1)
+    else:
+        for j in range(len(b)):
+            out[:, j] = (a * b[j]).sum(axis=1)
+    return out
+
+
+def solve_spd(a, b) -> np.ndarray:
+    """x with a x = b for a symmetric positive definite a (k x k) and b (k x m): Cholesky
+    (a's lower triangle) and two triangular solves in a fixed order, without LAPACK. A
+    ValueError when a is not positive definite (a pivot below 1e-12 of its diagonal entry:
+    collinear columns without a ridge)."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    k = len(a)
+    low = np.zeros((k, k))
+    for j in range(k):
+        pivot = a[j, j] - (low[j, :j] * low[j, :j]).sum()
+        if not pivot > 1e-12 * abs(a[j, j]):
+            raise ValueError(f"the normal equations are singular (column {j} is a combination of the others)")
+        low[j, j] = np.sqrt(pivot)
+        low[j + 1:, j] = (a[j + 1:, j] - (low[j + 1:, :j] * low[j, :j]).sum(axis=1)) / low[j, j]
+    y = np.zeros(b.shape)
+    for i in range(k):
+        y[i] = (b[i] - (low[i, :i, None] * y[:i]).sum(axis=0)) / low[i, i]
+    x = np.zeros(b.shape)
+    for i in range(k - 1, -1, -1):
+        x[i] = (y[i] - (low[i + 1:, i, None] * x[i + 1:]).sum(axis=0)) / low[i, i]
+    return x
 
 
 def base_features(x, y, shape) -> np.ndarray:
@@ -83,7 +129,7 @@ class CentreModel:
         ox, oy = np.full(len(x), np.nan), np.full(len(x), np.nan)
         if ok.any():
             d = (design(x[ok], y[ok], sh[ok], self.degree, self.lo, self.hi) - self.mean) / self.scale
-            off = d @ self.coef
+            off = products(self.coef.T, d).T  # d @ coef, without BLAS
             norm = np.linalg.norm(off, axis=1)
             off *= np.minimum(1.0, self.max_offset_px / np.maximum(norm, 1e-12))[:, None]
             ox[ok], oy[ok] = x[ok] + off[:, 0], y[ok] + off[:, 1]
@@ -130,12 +176,13 @@ def fit(x, y, shape, u, v, degree: int = 2, ridge: float = 1.0, huber_px: float 
     penalty = ridge * np.eye(z.shape[1])
     penalty[0, 0] = 0.0
     w = np.ones(len(z))
-    for _ in range(iterations):
-        zw = z * w[:, None]
-        coef = np.linalg.solve(z.T @ zw + penalty, zw.T @ target)
-        r = np.linalg.norm(target - z @ coef, axis=1)
+    zt = np.ascontiguousarray(z.T)
+    for _ in range(iterations):  # z.T W z + penalty, z.T W target, z @ coef: fixed order, no BLAS
+        zwt = zt * w
+        coef = solve_spd(products(zt, zwt) + penalty, products(zwt, target.T))
+        r = np.linalg.norm(target - products(coef.T, z).T, axis=1)
         w = np.where(r <= huber_px, 1.0, huber_px / np.maximum(r, 1e-9))
-    res = np.linalg.norm(target - z @ coef, axis=1)
+    res = np.linalg.norm(target - products(coef.T, z).T, axis=1)
     return CentreModel(degree, mean, scale, coef, lo, hi, float(np.linalg.norm(target, axis=1).max()),
                        {"frames": int(len(z)), "median_px": float(np.median(res)),
                         "p95_px": float(np.percentile(res, 95)), "ridge": ridge, "huber_px": huber_px})

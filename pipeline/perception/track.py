@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.dataset import frames as frames_table
+from pipeline.errors import ParamError
 from pipeline.io import sha256, write_json
 from pipeline.perception import centre, config as C, recording as R, scoring, stereo, trackers
 
@@ -51,7 +52,7 @@ def held_out(n: int, blocks: int, share: float) -> np.ndarray:
     return pos >= np.ceil((1 - share) * sizes[block]).astype(int)
 
 
-def fit_centre(eyes: dict, truth: dict, cfg: C.TrackConfig, holdout: np.ndarray):
+def fit_centre(eyes: dict, truth: dict, cfg: C.TrackConfig, holdout: np.ndarray, source: str = "params.yaml"):
     """Per eye, the hand-centre model fitted on the calibration frames (not held out, hand in
     view, tracked, its centre's projection known); (EyeModels or None, report dict)."""
     models, report = {}, {"calibration": "babbling frames outside the held-out part, hand in view and tracked",
@@ -67,8 +68,12 @@ def fit_centre(eyes: dict, truth: dict, cfg: C.TrackConfig, holdout: np.ndarray)
         if sel.sum() < cfg.centre_min_frames:
             report[e]["fitted"] = False
             continue
-        m = centre.fit(eyes[e]["x"][sel], eyes[e]["y"][sel], eyes[e]["shape"][sel], t["u"][sel], t["v"][sel],
-                       degree=cfg.centre_degree, ridge=cfg.centre_ridge)
+        try:
+            m = centre.fit(eyes[e]["x"][sel], eyes[e]["y"][sel], eyes[e]["shape"][sel], t["u"][sel], t["v"][sel],
+                           degree=cfg.centre_degree, ridge=cfg.centre_ridge)
+        except ValueError as exc:  # collinear features (a border never touched) and no ridge
+            raise ParamError(f"{C.SECTION}.centre_ridge", f"the {e} eye's hand-centre fit has no unique solution "
+                             f"with ridge {cfg.centre_ridge:g} ({exc}); expected a ridge > 0", source) from None
         models[e] = m
         report[e].update({"fitted": True, "fit_residual_median_px": round(m.fitted_on["median_px"], 3),
                           "fit_residual_p95_px": round(m.fitted_on["p95_px"], 3)})
@@ -116,7 +121,7 @@ def run(args) -> int:
     args.metrics = args.metrics or "reports/metrics/tracking.json"
     babble, sig = load(path)
     t0 = time.perf_counter()
-    eyes, holdout, models, centre_report, estimate = track(path, sig, cfg)
+    eyes, holdout, models, centre_report, estimate = track(path, sig, cfg, args.params)
     seconds = time.perf_counter() - t0
     df = build_frames(sig, eyes, cfg, float(babble["sample_rate"] or 4.0))
     metrics = score(df, eyes, sig, cfg, holdout, models, centre_report, estimate, seconds)
@@ -135,13 +140,13 @@ def load(path: Path) -> tuple[dict, R.Signals]:
     return babble, sig
 
 
-def track(path: Path, sig: R.Signals, cfg: C.TrackConfig):
+def track(path: Path, sig: R.Signals, cfg: C.TrackConfig, source: str = "params.yaml"):
     """Both eyes tracked, the hand-centre model fitted on the calibration part (and applied when
     track.point is centre; else its estimate is kept to score beside), the noise added:
     (eyes, the held-out mask, models or None, the model's report, the unapplied estimate or None)."""
     eyes = stereo.tracked(path, sig.time_ns, cfg)
     holdout = held_out(len(sig.time_ns), cfg.centre_blocks, cfg.centre_holdout)
-    models, centre_report = fit_centre(eyes, sig.truth, cfg, holdout)  # fitted and scored whatever the point
+    models, centre_report = fit_centre(eyes, sig.truth, cfg, holdout, source)  # fitted and scored whatever the point
     estimate = None
     if models is not None and cfg.point != "centre":  # scored beside, not applied: v is track.point's
         estimate = {e: models[e].apply(eyes[e]["x"], eyes[e]["y"], eyes[e]["shape"]) for e in R.EYES}

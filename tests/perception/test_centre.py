@@ -77,3 +77,23 @@ def test_held_out_is_the_end_of_each_block():
     mask = held_out(100, 5, 0.2)
     assert mask.sum() == 20
     assert all(mask[b * 20 + 16: b * 20 + 20].all() and not mask[b * 20: b * 20 + 16].any() for b in range(5))
+
+
+def test_fixed_order_products_and_solve_agree_with_blas_and_lapack():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(7, 300)), rng.normal(size=(40, 300))
+    assert np.allclose(centre.products(a, b), a @ b.T, rtol=1e-12, atol=1e-12)
+    assert np.allclose(centre.products(b, a), b @ a.T, rtol=1e-12, atol=1e-12)
+    m = b.T @ b  # 300 x 300 of rank 40: singular
+    with pytest.raises(ValueError, match="singular"):
+        centre.solve_spd(m, np.ones((300, 2)))
+    spd = b @ b.T + np.eye(40)
+    rhs = rng.normal(size=(40, 2))
+    assert np.allclose(centre.solve_spd(spd, rhs), np.linalg.solve(spd, rhs), rtol=1e-10, atol=1e-12)
+
+
+def test_fit_without_a_ridge_on_collinear_features_is_an_error_not_garbage():
+    x, y, sh, u, v = synthetic(300)  # mu11, mu30 ... are 0 on every blob: constant columns
+    with pytest.raises(ValueError, match="singular"):
+        centre.fit(x, y, sh, u, v, degree=1, ridge=0.0)
+    assert np.isfinite(centre.fit(x, y, sh, u, v, degree=1, ridge=1e-3).coef).all()

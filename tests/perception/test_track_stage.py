@@ -218,3 +218,19 @@ def test_the_tracker_is_chosen_by_name_and_an_unknown_one_is_refused(tmp_path):
     p.write_text("track:\n  tracker: sift\n")
     with pytest.raises(ParamError, match=r"track.tracker.*unknown tracker 'sift'.*grey_blob"):
         trackers.check(C.load(p), str(p))
+
+
+def test_no_ridge_on_collinear_blob_features_is_a_param_error_naming_it(tracked, tmp_path):
+    """Degree 2 squares the 0/1 border columns (the same column twice): without a ridge the fit
+    has no unique solution; the error names track.centre_ridge and nothing is written."""
+    params = tmp_path / "params.yaml"
+    params.write_text("track:\n  workers: 1\n  centre_min_frames: 10\n  centre_ridge: 0\n")
+    import argparse
+
+    from pipeline.perception import track
+
+    args = argparse.Namespace(params=str(params), input=str(tracked[0]["mcap"]), frames=str(tmp_path / "f.parquet"),
+                              meta_dir=str(tmp_path / "meta"), metrics=str(tmp_path / "m.json"))
+    with pytest.raises(ParamError, match="track.centre_ridge"):
+        track.run(args)
+    assert not (tmp_path / "f.parquet").exists() and not (tmp_path / "m.json").exists()
