@@ -7,7 +7,9 @@ its application once went through them (``@``, ``linalg.solve``) and the frames 
 changed with the kernel. Here the real stages run, each core type in its own process, on a
 short babbling (the hand-centre model fitted: a low ``centre_min_frames``, degree 2, the
 tracker's noise on) and a short observation tracked with that model applied; every file they
-write must be byte-identical across the core types (the metrics too, less their timings).
+write must be byte-identical across the core types (the metrics too, less their timings). The
+fixed-order arithmetic that replaced BLAS rests on numpy's own sums, so one more run turns
+numpy's SIMD dispatch off (``NPY_DISABLE_CPU_FEATURES``: every dispatched target).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import json
 import os
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
@@ -32,10 +35,12 @@ TRACK = {"workers": 1, "point": "centre", "centre_min_frames": 10, "centre_degre
 TIMINGS = ("seconds", "frames_per_second")
 
 # run in a fresh process per core type (OpenBLAS reads OPENBLAS_CORETYPE when it loads): print
-# the kernels' name OpenBLAS reports, then the stages, with outputs relative to the cwd
+# the kernels' name OpenBLAS reports and numpy's dispatched SIMD targets left on, then run the
+# stages, with outputs relative to the cwd
 DRIVER = r"""
 import ctypes, glob, json, os, sys
 import numpy
+from numpy._core import _multiarray_umath as mu
 from pipeline.cli import main
 
 core = "unknown"
@@ -53,7 +58,8 @@ codes = [main(["track", "--params", params, "--input", babbling, "--frames", "fr
          main(["track", "--params", params, "--input", observation, "--frames", "free_motion.parquet",
                "--metrics", "tracking_free_motion.json", "--babbling-frames", "frames.parquet"]),
          main(["dataset", "--params", params, "--frames", "frames.parquet", "--out-dir", "dataset"])]
-print("RESULT " + json.dumps({"core": core, "codes": codes}))
+simd = [k for k in mu.__cpu_dispatch__ if mu.__cpu_features__.get(k)]
+print("RESULT " + json.dumps({"core": core, "simd": simd, "codes": codes}))
 """
 
 
@@ -80,14 +86,23 @@ def inputs(short_mcap, tmp_path_factory):
     return {"dir": d, "params": d / "params.yaml", "babbling": short_mcap, "observation": d / "raw" / "free_motion.mcap"}
 
 
-def run_stages(inputs: dict, core: str | None) -> Path:
-    out = inputs["dir"] / f"out_{core or 'default'}"
+def numpy_dispatch() -> list[str]:
+    """numpy's dispatched SIMD targets on this CPU (what NPY_DISABLE_CPU_FEATURES can turn off)."""
+    from numpy._core import _multiarray_umath as mu
+
+    return [k for k in mu.__cpu_dispatch__ if mu.__cpu_features__.get(k)]
+
+
+def run_stages(inputs: dict, core: str | None, no_simd: bool = False) -> Path:
+    out = inputs["dir"] / f"out_{core or 'default'}{'_no_simd' if no_simd else ''}"
     out.mkdir()
-    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_CORETYPE"}
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT), *filter(None, [env.get("PYTHONPATH")])])
     env["OPENBLAS_NUM_THREADS"] = "1"
     if core is not None:
         env["OPENBLAS_CORETYPE"] = core
+    if no_simd:
+        env["NPY_DISABLE_CPU_FEATURES"] = " ".join(numpy_dispatch())
     proc = subprocess.run([sys.executable, "-c", DRIVER, str(inputs["params"]), str(inputs["babbling"]),
                            str(inputs["observation"])], cwd=out, env=env, capture_output=True, text=True, timeout=300)
     lines = [line for line in proc.stdout.splitlines() if line.startswith("RESULT ")]
@@ -96,6 +111,8 @@ def run_stages(inputs: dict, core: str | None) -> Path:
     assert result["codes"] == [0, 0, 0], proc.stderr[-3000:]
     if core is not None:  # the kernels asked for are the ones that ran: else the test compares nothing
         assert result["core"] == core, f"OPENBLAS_CORETYPE={core} ran OpenBLAS's {result['core']} kernels"
+    if no_simd:
+        assert result["simd"] == [], f"NPY_DISABLE_CPU_FEATURES left numpy's {result['simd']} on"
     return out
 
 
@@ -116,7 +133,12 @@ def test_stage_outputs_are_the_same_bytes_under_every_blas_kernel(inputs):
     cores = [c for c, flag in CORETYPES.items() if flag is None or flag in flags]
     if len(cores) < 3:
         pytest.skip(f"this CPU runs only {cores} of OpenBLAS's core types {list(CORETYPES)}")
-    runs = {core or "default": contents(run_stages(inputs, core)) for core in cores}
+    todo = {f"OPENBLAS_CORETYPE={core}" if core else "the default": (core, False) for core in cores}
+    if numpy_dispatch():
+        todo["the default with numpy's SIMD dispatch off"] = (None, True)
+    with ThreadPoolExecutor(2) as pool:  # two processes at a time: the machine's two cores
+        done = {name: pool.submit(run_stages, inputs, *how) for name, how in todo.items()}
+        runs = {name: contents(job.result()) for name, job in done.items()}
     ref_name, ref = next(iter(runs.items()))
     assert {"frames.parquet", "meta/info.json", "meta/stats.json", "tracking.json", "free_motion.parquet",
             "tracking_free_motion.json", "dataset/train.parquet", "dataset/test.parquet",
@@ -127,4 +149,4 @@ def test_stage_outputs_are_the_same_bytes_under_every_blas_kernel(inputs):
     for name, files in runs.items():
         assert set(files) == set(ref), f"{name} wrote other files than {ref_name}"
         differ = [f for f in ref if files[f] != ref[f]]
-        assert not differ, f"OPENBLAS_CORETYPE={name} and {ref_name} wrote different {differ}"
+        assert not differ, f"{name} and {ref_name} wrote different {differ}"
