@@ -81,3 +81,24 @@ def test_a_bad_checkpoint(tmp_path, masked, capsys):
     code = main(["reconstruct", "--checkpoint", str(tmp_path / "bad.pt"), "--input", str(tmp_path / "in.npy"),
                  "--output", str(tmp_path / "o.npz")])
     assert code == 2 and "bad.pt" in capsys.readouterr().err
+
+
+def test_physical_units_in_and_out_through_the_normalisation(tmp_path, checkpoint, masked, capsys):
+    from pipeline.dataset.normalisation import Normalisation
+
+    lo, hi = np.full(layout.DIM, -10.0), np.full(layout.DIM, 30.0)
+    norm = Normalisation(lo, hi, layout.UNITS)
+    norm.save(tmp_path / "norm.json")
+    physical = np.where(masked == layout.MISSING, np.nan, norm.denormalise(masked.astype(np.float64)))
+    np.save(tmp_path / "phys.npy", physical)
+    np.save(tmp_path / "scaled.npy", masked)
+    args = ["reconstruct", "--checkpoint", str(checkpoint), "--output"]
+    assert main([*args, str(tmp_path / "a.npz"), "--input", str(tmp_path / "scaled.npy")]) == 0
+    assert main([*args, str(tmp_path / "b.npz"), "--input", str(tmp_path / "phys.npy"), "--units", "physical",
+                 "--normalisation", str(tmp_path / "norm.json")]) == 0
+    a, b = np.load(tmp_path / "a.npz"), np.load(tmp_path / "b.npz")
+    np.testing.assert_allclose(a["mean"], b["mean"], atol=1e-5)  # the same model input
+    np.testing.assert_allclose(b["mean_physical"], norm.denormalise(b["mean"].astype(np.float64)), rtol=1e-6)
+    np.testing.assert_allclose(b["std_physical"], np.exp(0.5 * b["log_var"]) * 20.0, rtol=1e-5)
+    assert main([*args, str(tmp_path / "c.npz"), "--input", str(tmp_path / "phys.npy"), "--units", "physical"]) == 2
+    assert "--normalisation" in capsys.readouterr().err and not (tmp_path / "c.npz").exists()
