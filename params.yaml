@@ -147,12 +147,17 @@ dataset:
 predict:
   horizons:                   # steps ahead scored (open loop: the reconstruction fed back as t-1)
   - 1
+  - 5
   - 10
   - 20
   - 50
   input_case: vision_only     # seen at the start: v_t, v_prev
   shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills
   calibrate: true             # scale the predicted std per v channel to 68 % coverage of the one-step errors on the training pairs (docs/departures.md)
+  variants:                   # scored beside the model, fitted on the training pairs only (pipeline/evaluation/others_estimator.py, docs/prediction.md)
+  - blend_cv                  # the model and constant velocity, weighted by the inverse of their variances
+  - shrink_hold               # the model's displacement x its precision weight (hold still when uncertain)
+  - damped_cv                 # model-free: v_k + a (v_k - v_{k-1}), a fitted by least squares
 
 # --- imitate: the model and a Cartesian baseline in a closed loop (pipeline/control/, docs/imitation.md)
 imitate:

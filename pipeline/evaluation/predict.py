@@ -28,6 +28,7 @@ import torch
 from pipeline import layout, paper, params as P
 from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
+from pipeline.evaluation import others_estimator
 from pipeline.errors import DataError
 from pipeline.metrics import mse_percent
 from pipeline.io import write_json
@@ -57,6 +58,7 @@ class PredictConfig:
     input_case: str = "vision_only"  # what is seen at the start
     shift_case: str = "previous_only"  # which t-1 blocks the fed-back reconstruction fills
     calibrate: bool = True  # scale the predicted std per v channel to 68 % coverage on the training pairs
+    variants: tuple[str, ...] = ()  # others_estimator.VARIANTS scored beside the model, fitted on the training pairs
 
 
 def config_from(prm: P.Params) -> PredictConfig:
@@ -68,6 +70,9 @@ def config_from(prm: P.Params) -> PredictConfig:
     for key in ("input_case", "shift_case"):
         P.require(getattr(cfg, key) in prm.cases, f"{SECTION}.{key}",
                   f"unknown case '{getattr(cfg, key)}'; expected one of {list(prm.cases)}", src)
+    bad = [v for v in cfg.variants if v not in others_estimator.VARIANTS]
+    P.require(not bad and len(set(cfg.variants)) == len(cfg.variants), f"{SECTION}.variants",
+              f"expected distinct names of {list(others_estimator.VARIANTS)}", src)
     mask = prm.case_masks[cfg.input_case]
     P.require(mask[V_T.slice].all() and mask[V_PREV.slice].all(), f"{SECTION}.input_case",
               "the case must hold v_t and v_prev (the prediction starts from vision)", src)
@@ -216,10 +221,11 @@ def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation) 
 
 
 def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation,
-                   scale=None):
+                   scale=None, fitted: others_estimator.Fitted | None = None):
     """(metrics, one-step table, multi-step table) of one source. ``scale``: per v channel, the
     factor on the predicted std (``std_scale``); the one-step coverage of the model's own std
-    is kept beside as ``within_1std_uncalibrated``."""
+    is kept beside as ``within_1std_uncalibrated``. ``fitted`` (``others_estimator.fit`` on the
+    training pairs): ``cfg.variants`` are scored beside the model, under ``variants``."""
     scale = np.ones(len(V_NAMES)) if scale is None else np.asarray(scale, dtype=np.float64)
     steps = max(cfg.horizons)
     means, log_vars = rollout(fn, seq.inputs, steps, shift_mask)
@@ -228,6 +234,7 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
     v_now = seq.inputs[:, V_T.slice].astype(np.float64)
     v_before = seq.inputs[:, V_PREV.slice].astype(np.float64)
     per_step, tables_, refs = [], [], {name: [] for name in BASELINES}
+    truths, stds = [], []
     for n in range(1, steps + 1):
         at = seq.starts + n
         truth = seq.truth(at)
@@ -235,6 +242,8 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
         pred = means[n - 1][:, V_T.slice].astype(np.float64)
         raw = np.exp(0.5 * log_vars[n - 1][:, V_T.slice].astype(np.float64))
         std = raw * scale
+        truths.append((truth, ok))
+        stds.append(std)
         per_step.append(scores(pred[ok], std[ok], truth[ok], half) if ok.any() else None)
         if n == 1 and ok.any():
             inside = np.abs(pred[ok] - truth[ok]) <= raw[ok]
@@ -262,8 +271,14 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
     table = pd.concat(tables_, ignore_index=True)
     one = table[table["step"] == 1].drop(columns=["start", "step"]).reset_index(drop=True)
     base1 = {name: {k: r[0][k] for k in ("mse_percent", "px_mean")} for name, r in refs.items()}
-    return ({"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1},
-             "multi_step": multi}, one, table)
+    metrics = {"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1}, "multi_step": multi}
+    if cfg.variants:
+        if fitted is None:
+            raise ValueError("predict.variants need the parameters fitted on the training pairs (others_estimator.fit)")
+        metrics["variants"] = others_estimator.score(
+            cfg.variants, fitted, v_now, v_before, means[:, :, V_T.slice], stds, truths, cfg.horizons,
+            lambda p, s, t: scores(p, s, t, half), refs)
+    return metrics, one, table
 
 
 def run(args) -> int:
@@ -279,12 +294,19 @@ def run(args) -> int:
     if not meta.get("sequential"):
         raise DataError(args.test, "the test table is not sequential (metadata 'sequential' is not true): "
                                    "multi-step prediction needs rows in time order")
-    calibration, scale = None, None
+    calibration, scale, fitted = None, None, None
+    if cfg.calibrate and not args.train:
+        P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "
+                  "scale on", str(args.params))
+    if cfg.variants and not args.train:
+        P.require(False, f"{SECTION}.variants", "are set: give the training table (--train) to fit them on",
+                  str(args.params))
+    train_seq = training_sequence(args.train, in_mask) if args.train and (cfg.calibrate or cfg.variants) else None
+    if cfg.variants:
+        fitted = others_estimator.fit(train_seq, max(cfg.horizons), args.train)
+        log.info("variants %s fitted on %d training pairs", list(cfg.variants), fitted.rows[0])
     if cfg.calibrate:
-        if not args.train:
-            P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "
-                      "scale on", str(args.params))
-        calibration = std_scale(fn, training_sequence(args.train, in_mask), shift_mask)
+        calibration = std_scale(fn, train_seq, shift_mask)
         scale = [calibration["std_scale"][c] for c in V_NAMES]
         log.info("std scale per v channel, fitted on %d one-step predictions of the training pairs: %s",
                  calibration["rows"], {c: round(x, 3) for c, x in calibration["std_scale"].items()})
@@ -292,12 +314,16 @@ def run(args) -> int:
     for path in args.others:
         df, info = read_observed(path)
         sources.append(observed_sequence(info.get("agent") or Path(path).stem, df, norm, in_mask, path))
-    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
+    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons), "variants": list(cfg.variants)}, "model": str(args.model),
               "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER,
               "calibration": calibration}
+    if cfg.variants:
+        result["variants"] = {"names": list(cfg.variants), "fitted_on": str(args.train),
+                              "definitions": {v: others_estimator.DEFINITIONS[v] for v in cfg.variants},
+                              "fitted": fitted.to_dict(cfg.horizons)}
     one_tabs, multi_tabs = [], []
     for seq in sources:
-        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale)
+        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale, fitted)
         if seq.name == "self":
             if args.frames:
                 fr, _ = frames_table.read(args.frames)
