@@ -211,6 +211,7 @@ stages:
       - data/processed/others/piano_human.parquet
       - data/processed/others/free_motion.parquet
       - pipeline/evaluation/predict.py
+      - pipeline/evaluation/others_estimator.py  # predict.variants
       - pipeline/metrics.py
       - pipeline/perception/__init__.py
       - pipeline/perception/observed.py

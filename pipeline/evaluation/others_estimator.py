@@ -33,6 +33,7 @@ from pipeline.errors import DataError
 
 V_T = layout.BLOCKS["v_t"].slice
 V_PREV = layout.BLOCKS["v_prev"].slice
+V_NAMES = layout.SIGNALS["v"][0]
 VARIANTS = ("blend_cv", "shrink_hold", "damped_cv")
 DEFINITIONS = {
     "blend_cv": "inverse-variance combination of the model (its calibrated predicted variance) and constant "
@@ -52,27 +53,29 @@ class Fitted:
     cv_mse: np.ndarray  # mean (v_{k+n} - v_k - n (v_k - v_{k-1}))^2: constant velocity's
     gain: np.ndarray  # least-squares a_n of v_{k+n} - v_k on n (v_k - v_{k-1})
     damped_mse: np.ndarray  # the damped reference's mean squared error
-    rows: tuple[int, ...]  # training pairs with a sample n steps on
+    rows: tuple[int, ...]  # training pairs with a sample n steps on (< 2: NaN, the step is not scored)
 
     def to_dict(self, horizons) -> dict:
-        names = layout.SIGNALS["v"][0]
-        per = lambda a, h: {c: float(x) for c, x in zip(names, a[h - 1])}
+        per = lambda a, h: {c: (float(x) if np.isfinite(x) else None) for c, x in zip(V_NAMES, a[h - 1])}
         return {str(h): {"rows": self.rows[h - 1], "hold_mse": per(self.hold_mse, h), "cv_mse": per(self.cv_mse, h),
                          "gain": per(self.gain, h), "damped_mse": per(self.damped_mse, h)} for h in horizons}
 
 
 def fit(seq, steps: int, source="the training pairs") -> Fitted:
     """The variants' parameters from ``seq`` (a ``predict.Sequence``: the training pairs
-    re-chained in time), for n = 1..steps steps ahead."""
+    re-chained in time), for n = 1..steps steps ahead; NaN at a step fewer than 2 pairs reach
+    (chains shorter than n), where the variants are not scored."""
     now = seq.inputs[:, V_T].astype(np.float64)
     vel = now - seq.inputs[:, V_PREV].astype(np.float64)
     hold, cv, gain, damped, rows = [], [], [], [], []
     for n in range(1, steps + 1):
         truth = seq.truth(seq.starts + n)
         ok = np.isfinite(truth).all(1)
-        if ok.sum() < 2:
-            raise DataError(source, f"fewer than 2 training pairs have a sample {n} steps on: the variants "
-                                    f"(predict.variants) cannot be fitted to the largest of predict.horizons")
+        rows.append(int(ok.sum()))
+        if ok.sum() < 2:  # no fit: the variants are not scored at this step
+            hold.append(np.full(len(V_NAMES), np.nan))
+            cv.append(hold[-1]), gain.append(hold[-1]), damped.append(hold[-1])
+            continue
         d, x = truth[ok] - now[ok], n * vel[ok]
         xx = np.sum(x * x, 0)
         a = np.divide(np.sum(d * x, 0), xx, out=np.zeros(len(xx)), where=xx > 0)
@@ -80,7 +83,9 @@ def fit(seq, steps: int, source="the training pairs") -> Fitted:
         cv.append(np.mean((d - x) ** 2, 0))
         gain.append(a)
         damped.append(np.mean((d - a * x) ** 2, 0))
-        rows.append(int(ok.sum()))
+    if rows[0] < 2:
+        raise DataError(source, "fewer than 2 training pairs have a next sample: the variants (predict.variants) "
+                                "cannot be fitted")
     return Fitted(np.array(hold), np.array(cv), np.array(gain), np.array(damped), tuple(rows))
 
 
@@ -121,7 +126,7 @@ def score(names, fitted: Fitted, now, before, means, stds, truths, horizons, sco
     for name in names:
         per_step = []
         for n, (mean, std, (truth, ok)) in enumerate(zip(means, stds, truths), start=1):
-            if not ok.any():
+            if not ok.any() or fitted.rows[n - 1] < 2:
                 per_step.append(None)
                 continue
             pred, sd = estimate(name, fitted, n, now[ok], before[ok], mean[ok], std[ok])

@@ -225,7 +225,8 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
     """(metrics, one-step table, multi-step table) of one source. ``scale``: per v channel, the
     factor on the predicted std (``std_scale``); the one-step coverage of the model's own std
     is kept beside as ``within_1std_uncalibrated``. ``fitted`` (``others_estimator.fit`` on the
-    training pairs): ``cfg.variants`` are scored beside the model, under ``variants``."""
+    training pairs): ``cfg.variants`` are scored beside the model, under ``variants`` (without
+    it, they are not)."""
     scale = np.ones(len(V_NAMES)) if scale is None else np.asarray(scale, dtype=np.float64)
     steps = max(cfg.horizons)
     means, log_vars = rollout(fn, seq.inputs, steps, shift_mask)
@@ -272,9 +273,7 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
     one = table[table["step"] == 1].drop(columns=["start", "step"]).reset_index(drop=True)
     base1 = {name: {k: r[0][k] for k in ("mse_percent", "px_mean")} for name, r in refs.items()}
     metrics = {"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1}, "multi_step": multi}
-    if cfg.variants:
-        if fitted is None:
-            raise ValueError("predict.variants need the parameters fitted on the training pairs (others_estimator.fit)")
+    if cfg.variants and fitted is not None:
         metrics["variants"] = others_estimator.score(
             cfg.variants, fitted, v_now, v_before, means[:, :, V_T.slice], stds, truths, cfg.horizons,
             lambda p, s, t: scores(p, s, t, half), refs)

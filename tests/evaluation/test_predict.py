@@ -128,7 +128,7 @@ def test_the_stage_writes_metrics_and_tables_and_rejects_bad_input(tmp_path, row
     assert main(args) == 0
     res = json.loads((tmp_path / "prediction.json").read_text())
     assert res["calibration"]["rows"] == 38 and set(res["calibration"]["std_scale"]) == set(layout.VISION)
-    assert set(res["self"]["multi_step"]) == {"1", "10", "20", "50"}
+    assert set(res["self"]["multi_step"]) == {"1", "5", "10", "20", "50"}
     assert res["self"]["one_step"]["rows"] == 59 + 39  # every start whose next sample is in its run
     assert res["self"]["multi_step"]["50"]["rows"] == 10  # only the first run is long enough
     assert res["others"]["piano_human"]["one_step"]["rows"] > 0
@@ -158,7 +158,8 @@ def test_params_are_checked(tmp_path):
 
     d = yaml.safe_load((ROOT / "params.yaml").read_text())
     for bad, key in (({"horizons": [10, 1]}, "predict.horizons"), ({"input_case": "previous_only"}, "predict.input_case"),
-                     ({"shift_case": "nope"}, "predict.shift_case"), ({"steps": 3}, "predict.steps")):
+                     ({"shift_case": "nope"}, "predict.shift_case"), ({"steps": 3}, "predict.steps"),
+                     ({"variants": ["kalman"]}, "predict.variants"), ({"variants": ["blend_cv", "blend_cv"]}, "predict.variants")):
         d["predict"] = bad
         (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
         with pytest.raises(ParamError, match=key.replace(".", r"\.")):
@@ -222,3 +223,139 @@ def test_calibration_is_the_share_of_true_values_inside_one_predicted_std():
     pred = np.array([[0.5, 2.0, 0.0, 0.1]] * 2 + [[1.5, 0.5, 0.0, 3.0]] * 2)
     out = scores(pred, np.ones((4, 4)), truth, np.full(4, 100.0))
     assert out["within_1std"] == {"x_L": 0.5, "y_L": 0.5, "x_R": 1.0, "y_R": 0.5}
+
+
+# --- predict.variants (pipeline/evaluation/others_estimator.py) -----------------------------------------------
+
+from pipeline.evaluation import others_estimator as OE
+
+
+class Spread(ConstantVelocity):
+    """The constant-velocity model, off by a fixed displacement, with a chosen predicted std:
+    its mean and std are known, so the variants' limits can be checked."""
+
+    def __init__(self, std, offset=0.05):
+        super().__init__()
+        self.std, self.offset = std, offset
+
+    def forward(self, x):
+        out = super().forward(x)
+        mean = out.mean.clone()
+        mean[:, V_T] = mean[:, V_T] + self.offset
+        return ModelOutput(mean, torch.full_like(x, 2 * np.log(self.std)))
+
+
+def variant_scores(std, tmp_path):
+    """Variants fitted on a noisy line, scored on a curved path that the fit never saw."""
+    write_training(tmp_path / "train.parquet", noisy_line(600, 0.01, seed=1)[0])
+    fitted = OE.fit(PR.training_sequence(tmp_path / "train.parquet", VISION), 5)
+    t = np.arange(40)
+    v = np.stack([0.3 * np.sin(t / 6), 0.2 * np.cos(t / 5), -0.3 * np.sin(t / 7), 0.1 * t / 40], 1)
+    rows = np.zeros((39, layout.DIM), np.float32)
+    rows[:, V_T], rows[:, V_PREV] = v[1:], v[:-1]
+    seq = PR.own_sequence(rows, np.arange(1, 40), VISION)
+    cfg = PR.PredictConfig(horizons=(1, 5), variants=OE.VARIANTS)
+    metrics, _, _ = PR.predict_source(NumpyModel(Spread(std)), seq, cfg, PREVIOUS, unit_norm(), None, fitted)
+    model_only, _, _ = PR.predict_source(NumpyModel(Spread(std)), seq, PR.PredictConfig(horizons=(1, 5)), PREVIOUS,
+                                         unit_norm())
+    return metrics, model_only, fitted
+
+
+@pytest.mark.parametrize("h", ["1", "5"])
+def test_a_certain_model_is_kept_and_an_uncertain_one_gives_way_to_the_reference(tmp_path, h):
+    certain, model_only, _ = variant_scores(1e-6, tmp_path)
+    for name in ("blend_cv", "shrink_hold"):  # s -> 0: the model's own prediction
+        assert certain["variants"][name]["multi_step"][h]["mse_percent"] == pytest.approx(
+            certain["multi_step"][h]["mse_percent"], rel=1e-6)
+    # the model's own scores are the same with the variants scored beside as without
+    assert certain["multi_step"] == model_only["multi_step"] and certain["one_step"] == model_only["one_step"]
+    uncertain, _, _ = variant_scores(1e3, tmp_path)
+    refs = uncertain["multi_step"][h]["baselines"]
+    # s -> inf: the blend is constant velocity, the shrunk displacement holds still
+    assert uncertain["variants"]["blend_cv"]["multi_step"][h]["mse_percent"] == pytest.approx(
+        refs["constant_velocity"]["mse_percent"], rel=1e-4)
+    assert uncertain["variants"]["shrink_hold"]["multi_step"][h]["mse_percent"] == pytest.approx(
+        refs["hold"]["mse_percent"], rel=1e-4)
+    # the model-free reference does not depend on the model
+    assert uncertain["variants"]["damped_cv"]["multi_step"][h] == {**certain["variants"]["damped_cv"]["multi_step"][h]}
+    # the references beside a variant's scores are the model's
+    assert uncertain["variants"]["blend_cv"]["multi_step"][h]["baselines"] == refs
+
+
+def test_the_inverse_variance_weights_and_the_gain_are_the_training_pairs():
+    now, before = np.zeros((1, 4)), -np.full((1, 4), 0.1)  # moving at 0.1 per step
+    mean = np.full((1, 4), 0.3)
+    fitted = OE.Fitted(hold_mse=np.full((2, 4), 0.04), cv_mse=np.full((2, 4), 0.01), gain=np.full((2, 4), 0.25),
+                       damped_mse=np.full((2, 4), 0.02), rows=(10, 9))
+    # s^2 = c^2 = 0.01: half way between the model (0.3) and constant velocity (0.1), variance halved
+    pred, sd = OE.estimate("blend_cv", fitted, 1, now, before, mean, np.full((1, 4), 0.1))
+    assert np.allclose(pred, 0.2) and np.allclose(sd ** 2, 0.005)
+    # t^2 = 0.04, s^2 = 0.01: 0.8 of the model's displacement
+    pred, sd = OE.estimate("shrink_hold", fitted, 1, now, before, mean, np.full((1, 4), 0.1))
+    assert np.allclose(pred, 0.24) and np.allclose(sd ** 2, 0.008)
+    pred, sd = OE.estimate("damped_cv", fitted, 2, now, before, mean, np.full((1, 4), 0.1))
+    assert np.allclose(pred, 0.25 * 2 * 0.1) and np.allclose(sd ** 2, 0.02)
+    with pytest.raises(ValueError, match="unknown variant"):
+        OE.estimate("kalman", fitted, 1, now, before, mean, mean)
+
+
+def test_the_fit_is_hold_and_constant_velocitys_errors_on_the_training_pairs(tmp_path):
+    # white noise of std sigma on a nearly still line: hold errs by n_{k+1} - n_k (2 sigma^2),
+    # constant velocity by n_{k+1} - 2 n_k + n_{k-1} (6 sigma^2); the least-squares gain on a
+    # velocity that is all noise is -1/2 at one step (cov(n_{k+1} - n_k, n_k - n_{k-1}) = -sigma^2)
+    sigma = 0.01
+    write_training(tmp_path / "train.parquet", noisy_line(4000, sigma, seed=3)[0])
+    fitted = OE.fit(PR.training_sequence(tmp_path / "train.parquet", VISION), 3)
+    assert fitted.rows == (3998, 3997, 3996)
+    assert np.allclose(fitted.hold_mse[0], 2 * sigma ** 2, rtol=0.08)
+    assert np.allclose(fitted.cv_mse[0], 6 * sigma ** 2, rtol=0.08)
+    assert np.allclose(fitted.gain[0], -0.5, atol=0.04)
+    assert np.allclose(fitted.damped_mse[0], 1.5 * sigma ** 2, rtol=0.08)  # 2 - 1/2 of sigma^2
+    # too few pairs for a horizon: not fitted there (NaN), and not scored
+    write_training(tmp_path / "short.parquet", noisy_line(5, sigma, seed=3)[0])
+    short = OE.fit(PR.training_sequence(tmp_path / "short.parquet", VISION), 3, tmp_path / "short.parquet")
+    assert short.rows == (3, 2, 1) and np.isnan(short.cv_mse[2]).all() and np.isfinite(short.cv_mse[:2]).all()
+    assert short.to_dict([3])["3"]["gain"] == dict.fromkeys(layout.VISION)
+    # none at one step: an error naming the table
+    write_training(tmp_path / "none.parquet", noisy_line(3, sigma, seed=3)[0])
+    with pytest.raises(DataError, match="predict.variants"):
+        OE.fit(PR.training_sequence(tmp_path / "none.parquet", VISION), 3, tmp_path / "none.parquet")
+
+
+def test_the_stage_fits_the_variants_on_the_training_pairs_only(tmp_path):
+    """The variants' parameters in prediction.json change with the training table and not with
+    the sources scored (the other agents are the test)."""
+    import yaml
+
+    ckpt = tmp_path / "m.pt"
+    save_checkpoint(ckpt, build_model({"name": "mvae", "activation": "elu"}, seed=0), {"seed": 0})
+    rows, samples = straight_line(40)
+    tables.write_complete(tmp_path / "test.parquet", rows, row_numbers=samples, sequential=True)
+    Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 320.0), layout.UNITS).save(tmp_path / "norm.json")
+    write_observed(tmp_path / "a.parquet", observed_frame(40, lost=(7,)))
+    fast = observed_frame(40, lost=(3,))
+    fast[[f"v.{c}" for c in layout.VISION]] *= 1.5
+    write_observed(tmp_path / "b.parquet", fast)
+    write_training(tmp_path / "t1.parquet", noisy_line(300, 0.01, seed=1)[0])
+    write_training(tmp_path / "t2.parquet", noisy_line(300, 0.03, seed=2)[0])
+    d = yaml.safe_load((ROOT / "params.yaml").read_text())
+    d["predict"].update(horizons=[1, 5], variants=["blend_cv", "damped_cv"])
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(d))
+
+    def run(train, other):
+        out = tmp_path / f"{train}_{other}.json"
+        assert main(["predict", "--params", str(tmp_path / "p.yaml"), "--model", str(ckpt), "--test",
+                     str(tmp_path / "test.parquet"), "--normalisation", str(tmp_path / "norm.json"),
+                     "--train", str(tmp_path / f"{train}.parquet"), "--others", str(tmp_path / f"{other}.parquet"),
+                     "--metrics", str(out), "--out-dir", str(tmp_path / "pred")]) == 0
+        return json.loads(out.read_text())
+
+    r1a, r1b, r2a = run("t1", "a"), run("t1", "b"), run("t2", "a")
+    assert r1a["variants"]["fitted"] == r1b["variants"]["fitted"] != r2a["variants"]["fitted"]
+    assert set(r1a["variants"]["fitted"]) == {"1", "5"} and r1a["variants"]["names"] == ["blend_cv", "damped_cv"]
+    for res in (r1a, r1b):
+        for src in (res["self"], res["others"][next(iter(res["others"]))]):
+            assert set(src["variants"]) == {"blend_cv", "damped_cv"}
+            v = src["variants"]["blend_cv"]
+            assert set(v["multi_step"]) == {"1", "5"} and v["one_step"]["rows"] == src["one_step"]["rows"]
+            assert v["one_step"]["baselines"] == src["one_step"]["baselines"]

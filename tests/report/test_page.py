@@ -94,7 +94,7 @@ def inputs(small, tmp_path_factory):
 
     prm = yaml.safe_load(Path(small["params"]).read_text())
     prm["predict"] = {**prm.get("predict", {}), "horizons": [1, 2, 4],  # reachable on 12 rows
-                      "calibrate": False}  # no training table here (tests/evaluation/test_predict.py checks it)
+                      "calibrate": False, "variants": []}  # no training table here (tests/evaluation/test_predict.py checks them)
     prm["report"] = {**prm.get("report", {}), "dpi": 40}  # small figures: fast
     (d / "params.yaml").write_text(yaml.safe_dump(prm))
     base = ["--params", str(d / "params.yaml")]
