@@ -141,3 +141,62 @@ def score(names, fitted: Fitted, now, before, means, stds, truths, horizons, sco
         out[name] = {"one_step": {**(per_step[0] or {"rows": 0}), "baselines": base(1)}, "multi_step": multi,
                      "definition": DEFINITIONS[name]}
     return out
+
+
+STILL_PX = 0.5  # px per step (mean of the eyes) of the true hand: below, it holds still
+FAST_PX = 8.0  # px per step: above, faster than 97 % of the babbling's steps (docs/prediction.md)
+MOTIONS = ("still", "start_stop", "moving", "fast")
+
+
+def motion_of(speed_before: np.ndarray, speed_next: np.ndarray) -> np.ndarray:
+    """Per start, the true hand's motion around it from its speeds (px per step) from k-1 to k
+    and from k to k+1: still (both below STILL_PX), start_stop (one), fast (the next above
+    FAST_PX), else moving."""
+    still_b, still_n = speed_before < STILL_PX, speed_next < STILL_PX
+    return np.where(still_b & still_n, "still", np.where(still_b | still_n, "start_stop",
+                                                         np.where(speed_next > FAST_PX, "fast", "moving")))
+
+
+def by_motion(one, v_true, seq, lo, half, fitted=None, names=()) -> dict:
+    """One-step scores per kind of the true hand's motion (``motion_of``): where the model loses.
+
+    one: ``predict_source``'s one-step table of ``seq`` (px; ``sample`` = the predicted one);
+    v_true: N x 4 px of the true hand (the mesh's fixed point) per sample number of ``seq``'s
+    table, a DataFrame indexed by sample; lo, half: the normalisation's low end and px per unit
+    of the v channels. Per kind: rows, share, MSE% of the
+    model, hold, constant velocity and the variants, the mean predicted and true displacement
+    (px, mean of the eyes), the median cosine between them (1: the right direction) and the
+    model's mean predicted std (px)."""
+    cols = [f"v_true.{c}" for c in V_NAMES]
+    k = one["sample"].to_numpy() - 1
+    have = np.isin(k - 1, v_true.index) & np.isin(k + 1, v_true.index)
+    if not have.any():
+        return {}
+    k, part = k[have], one[have]
+    at = lambda s: v_true.loc[s, cols].to_numpy(np.float64)
+    before_t, now_t, next_t = at(k - 1), at(k), at(k + 1)
+    eyes = lambda d: layout.eye_px(d).mean(1)
+    kind = motion_of(eyes(now_t - before_t), eyes(next_t - now_t))
+    pos = np.searchsorted(seq.starts, k)
+    now = seq.inputs[pos, V_T].astype(np.float64)
+    before = seq.inputs[pos, V_PREV].astype(np.float64)
+    px = lambda name: part[[f"{name}.{c}" for c in V_NAMES]].to_numpy(np.float64)
+    unit = lambda name: (px(name) - lo) / half - 1.0  # the table's px on the [-1, 1] scale
+    truth, mean, std = unit("true"), unit("mean"), px("std") / half
+    guesses = {"model": mean, "hold": now, "constant_velocity": 2 * now - before}
+    for name in names:
+        if fitted is not None:
+            guesses[name] = estimate(name, fitted, 1, now, before, mean, std)[0]
+    out = {}
+    for m in MOTIONS:
+        sel = kind == m
+        if not sel.any():
+            continue
+        d_pred, d_true = (mean - now)[sel] * half, (next_t - now_t)[sel]
+        cos = np.sum(d_pred * d_true, 1) / np.maximum(np.linalg.norm(d_pred, axis=1) * np.linalg.norm(d_true, axis=1), 1e-12)
+        out[m] = {"rows": int(sel.sum()), "share": float(sel.mean()),
+                  "mse_percent": {g: float(np.mean((p[sel] - truth[sel]) ** 2) / 4 * 100) for g, p in guesses.items()},
+                  "predicted_px": float(eyes(d_pred).mean()), "true_px": float(eyes(d_true).mean()),
+                  "std_px_mean": float(np.mean(std[sel] * half)),
+                  "cosine_median": float(np.median(cos))}
+    return out

@@ -310,9 +310,13 @@ def run(args) -> int:
         log.info("std scale per v channel, fitted on %d one-step predictions of the training pairs: %s",
                  calibration["rows"], {c: round(x, 3) for c, x in calibration["std_scale"].items()})
     sources = [own_sequence(rows, samples.astype(np.int64), in_mask)]
+    v_true = {}  # the true hand per source, for the one-step scores per kind of motion
+    if args.frames:
+        v_true["self"] = frames_table.read(args.frames)[0].set_index("sample")
     for path in args.others:
         df, info = read_observed(path)
         sources.append(observed_sequence(info.get("agent") or Path(path).stem, df, norm, in_mask, path))
+        v_true[sources[-1].name] = df.set_index("sample")
     result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons), "variants": list(cfg.variants)}, "model": str(args.model),
               "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER,
               "calibration": calibration}
@@ -323,6 +327,9 @@ def run(args) -> int:
     one_tabs, multi_tabs = [], []
     for seq in sources:
         metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale, fitted)
+        if seq.name in v_true:
+            metrics["one_step_by_motion"] = others_estimator.by_motion(
+                one, v_true[seq.name], seq, norm.lo[V_T.slice], norm.half_range[V_T.slice], fitted, cfg.variants)
         if seq.name == "self":
             if args.frames:
                 fr, _ = frames_table.read(args.frames)

@@ -359,3 +359,33 @@ def test_the_stage_fits_the_variants_on_the_training_pairs_only(tmp_path):
             v = src["variants"]["blend_cv"]
             assert set(v["multi_step"]) == {"1", "5"} and v["one_step"]["rows"] == src["one_step"]["rows"]
             assert v["one_step"]["baselines"] == src["one_step"]["baselines"]
+
+
+def test_the_one_step_scores_per_kind_of_motion_split_still_from_moving_and_fast():
+    # the true hand holds still for 10 samples, then moves at 2 px per step, then at 12
+    n = 40
+    x = np.r_[np.full(10, 100.0), 100 + 2.0 * np.arange(1, 16), 130 + 12.0 * np.arange(1, 16)]
+    px = np.stack([x, np.full(n, 80.0), x, np.full(n, 80.0)], 1)
+    v_true = pd.DataFrame(px, columns=[f"v_true.{c}" for c in layout.VISION], index=np.arange(n))
+    norm = Normalisation(np.zeros(layout.DIM), np.full(layout.DIM, 640.0), layout.UNITS)
+    v = px / 320.0 - 1.0
+    rows = np.zeros((n - 1, layout.DIM), np.float32)
+    rows[:, V_T], rows[:, V_PREV] = v[1:], v[:-1]
+    seq = PR.own_sequence(rows, np.arange(1, n), VISION)
+    metrics, one, _ = PR.predict_source(NumpyModel(ConstantVelocity()), seq, PR.PredictConfig(horizons=(1,)), PREVIOUS, norm)
+    lo, half = norm.lo[V_T], norm.half_range[V_T]
+    got = OE.by_motion(one, v_true, seq, lo, half)
+    # starts k = 1..38: still to k = 8, k = 9 starts (still before, moving after), 10..23 move at
+    # 2 px, 24..38 go on at 12 px (k = 24: 2 px before, 12 after: fast by the next step)
+    assert got["still"]["rows"] == 8 and got["start_stop"]["rows"] == 1
+    assert got["moving"]["rows"] == 14 and got["fast"]["rows"] == 15
+    assert sum(g["share"] for g in got.values()) == pytest.approx(1.0)
+    # the constant-velocity model is exact where the speed holds, and is the constant-velocity reference
+    for kind in ("still", "moving"):
+        assert got[kind]["mse_percent"]["model"] == pytest.approx(0.0, abs=1e-9)
+        assert got[kind]["mse_percent"]["constant_velocity"] == pytest.approx(0.0, abs=1e-9)
+    assert got["moving"]["true_px"] == pytest.approx(2.0)  # per eye: 2 px along x
+    assert got["moving"]["cosine_median"] == pytest.approx(1.0)
+    assert got["fast"]["mse_percent"]["hold"] > got["moving"]["mse_percent"]["hold"] > 0
+    total = sum(g["mse_percent"]["model"] * g["rows"] for g in got.values()) / 38
+    assert total == pytest.approx(metrics["one_step"]["mse_percent"], rel=1e-6)
