@@ -8,9 +8,9 @@ reference, weighted by the model's own predicted variance (the predicted std, sc
 training pairs (``predict.training_sequence``), never on the sources scored:
 
 - ``blend_cv``: the inverse-variance combination of the model and constant velocity,
-  ``(m / s^2 + c / c^2) / (1 / s^2 + 1 / c^2)`` with m the model's mean, s its std, c = v_k + n
+  ``(m / s^2 + r / c^2) / (1 / s^2 + 1 / c^2)`` with m the model's mean, s its std, r = v_k + n
   (v_k - v_{k-1}) and c^2 constant velocity's mean squared n-step error on the training pairs,
-  per v channel. A certain model (s -> 0) gives m, an uncertain one (s -> inf) gives c.
+  per v channel. A certain model (s -> 0) gives m, an uncertain one (s -> inf) gives r.
 - ``shrink_hold``: the model's predicted displacement shrunk by its precision,
   ``v_k + t^2 / (t^2 + s^2) (m - v_k)`` with t^2 the mean squared n-step displacement of the
   training pairs (hold still's error there): the posterior mean of a displacement with prior
@@ -18,8 +18,10 @@ training pairs (``predict.training_sequence``), never on the sources scored:
 - ``damped_cv``: a model-free reference, v_k + a_n n (v_k - v_{k-1}) with the gain a_n fitted
   by least squares on the training pairs per channel (0 = hold still, 1 = constant velocity).
 
-Each variant's std: ``blend_cv`` and ``shrink_hold`` the posterior's (1 / (1/s^2 + 1/c^2) and
-s^2 t^2 / (s^2 + t^2)), ``damped_cv`` the root of its mean squared error on the training pairs.
+Each variant's std: ``blend_cv`` and ``shrink_hold`` the posterior's (variance 1 / (1/s^2 + 1/c^2)
+and s^2 t^2 / (s^2 + t^2)), ``damped_cv`` the root of its mean squared error on the training
+pairs. ``by_motion``: the one-step scores per kind of the true hand's motion (still, starting or
+stopping, moving, fast), the analysis of where the model loses.
 """
 
 from __future__ import annotations

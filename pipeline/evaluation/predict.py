@@ -12,7 +12,9 @@ sample numbers are a contiguous run) and the other agents' observed tables
 from the model's input). Scores per horizon n (steps ahead): MSE% on the [-1, 1] scale of the
 robot's normalisation over the 4 v dims at step n, pixels (mean Euclidean distance per eye and
 RMSE per coordinate), the predicted standard deviation in pixels, and the same averaged over
-steps 1..n (``mean_to``: how the paper's "0.42 % at 50 steps" reads, see docs/prediction.md).
+steps 1..n (``mean_to``: how the paper's "0.42 % at 50 steps" reads, see docs/prediction.md);
+beside them, ``predict.variants`` (``others_estimator``) and the one-step scores per kind of the
+true hand's motion (``one_step_by_motion``).
 """
 
 from __future__ import annotations
@@ -317,7 +319,8 @@ def run(args) -> int:
         df, info = read_observed(path)
         sources.append(observed_sequence(info.get("agent") or Path(path).stem, df, norm, in_mask, path))
         v_true[sources[-1].name] = df.set_index("sample")
-    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons), "variants": list(cfg.variants)}, "model": str(args.model),
+    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons), "variants": list(cfg.variants)},
+              "model": str(args.model),
               "seed": payload.get("seed"), "test": str(args.test), "others": {}, "paper": PAPER,
               "calibration": calibration}
     if cfg.variants:
@@ -332,8 +335,7 @@ def run(args) -> int:
                 one, v_true[seq.name], seq, norm.lo[V_T.slice], norm.half_range[V_T.slice], fitted, cfg.variants)
         if seq.name == "self":
             if args.frames:
-                fr, _ = frames_table.read(args.frames)
-                metrics["within_swing"] = within_swing(multi, fr.set_index("sample")["cycle"], norm)
+                metrics["within_swing"] = within_swing(multi, v_true["self"]["cycle"], norm)
             result["self"] = metrics
         else:
             outside = np.abs(seq.v) > 1.0  # beyond the babbled tracked range on some channel
