@@ -199,15 +199,22 @@ dataset:
 predict:
   horizons:                   # steps ahead scored (open loop: the reconstruction fed back as t-1)
   - 1
+  - 5
   - 10
   - 20
   - 50
   input_case: vision_only     # seen at the start: v_t, v_prev
   shift_case: previous_only   # the t-1 blocks the fed-back reconstruction fills
   calibrate: true             # scale the predicted std per v channel to 68 % coverage of the one-step errors on the training pairs (docs/departures.md)
-
-# --- imitate: the model and a Cartesian baseline in a closed loop (pipeline/control/, docs/imitation.md)
+  # variants scored beside the model, fitted on the training pairs only (pipeline/evaluation/others_estimator.py,
+  # docs/prediction.md): blend_cv, the model and constant velocity weighted by the inverse of their variances;
+  # shrink_hold, the model's displacement x its precision weight; damped_cv, model-free v_k + a (v_k - v_{k-1})
+  variants:
+  - blend_cv
+  - shrink_hold
+  - damped_cv
 imitate:
+  # --- the model and the Cartesian baselines in a closed loop (pipeline/control/, docs/imitation.md) ---
   seed: 0                 # picks the babbling segments
   segments: 6             # held-out babbling trajectories (contiguous runs of the test split)
   segment_steps: 50       # control steps per segment, at babble.sample_rate

@@ -12,7 +12,9 @@ sample numbers are a contiguous run) and the other agents' observed tables
 from the model's input). Scores per horizon n (steps ahead): MSE% on the [-1, 1] scale of the
 robot's normalisation over the 4 v dims at step n, pixels (mean Euclidean distance per eye and
 RMSE per coordinate), the predicted standard deviation in pixels, and the same averaged over
-steps 1..n (``mean_to``: how the paper's "0.42 % at 50 steps" reads, see docs/prediction.md).
+steps 1..n (``mean_to``: how the paper's "0.42 % at 50 steps" reads, see docs/prediction.md);
+beside them, ``predict.variants`` (``others_estimator``) and the one-step scores per kind of the
+true hand's motion (``one_step_by_motion``).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import torch
 from pipeline import layout, paper, params as P, seeds as S
 from pipeline.dataset import frames as frames_table, tables
 from pipeline.dataset.normalisation import Normalisation
+from pipeline.evaluation import others_estimator
 from pipeline.errors import DataError
 from pipeline.metrics import mse_percent
 from pipeline.io import write_json
@@ -57,6 +60,7 @@ class PredictConfig:
     input_case: str = "vision_only"  # what is seen at the start
     shift_case: str = "previous_only"  # which t-1 blocks the fed-back reconstruction fills
     calibrate: bool = True  # scale the predicted std per v channel to 68 % coverage on the training pairs
+    variants: tuple[str, ...] = ()  # others_estimator.VARIANTS scored beside the model, fitted on the training pairs
 
 
 def config_from(prm: P.Params) -> PredictConfig:
@@ -68,6 +72,9 @@ def config_from(prm: P.Params) -> PredictConfig:
     for key in ("input_case", "shift_case"):
         P.require(getattr(cfg, key) in prm.cases, f"{SECTION}.{key}",
                   f"unknown case '{getattr(cfg, key)}'; expected one of {list(prm.cases)}", src)
+    bad = [v for v in cfg.variants if v not in others_estimator.VARIANTS]
+    P.require(not bad and len(set(cfg.variants)) == len(cfg.variants), f"{SECTION}.variants",
+              f"expected distinct names of {list(others_estimator.VARIANTS)}", src)
     mask = prm.case_masks[cfg.input_case]
     P.require(mask[V_T.slice].all() and mask[V_PREV.slice].all(), f"{SECTION}.input_case",
               "the case must hold v_t and v_prev (the prediction starts from vision)", src)
@@ -216,10 +223,12 @@ def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation) 
 
 
 def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation,
-                   scale=None):
+                   scale=None, fitted: others_estimator.Fitted | None = None):
     """(metrics, one-step table, multi-step table) of one source. ``scale``: per v channel, the
     factor on the predicted std (``std_scale``); the one-step coverage of the model's own std
-    is kept beside as ``within_1std_uncalibrated``."""
+    is kept beside as ``within_1std_uncalibrated``. ``fitted`` (``others_estimator.fit`` on the
+    training pairs): ``cfg.variants`` are scored beside the model, under ``variants`` (without
+    it, they are not)."""
     scale = np.ones(len(V_NAMES)) if scale is None else np.asarray(scale, dtype=np.float64)
     steps = max(cfg.horizons)
     means, log_vars = rollout(fn, seq.inputs, steps, shift_mask)
@@ -228,6 +237,7 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
     v_now = seq.inputs[:, V_T.slice].astype(np.float64)
     v_before = seq.inputs[:, V_PREV.slice].astype(np.float64)
     per_step, tables_, refs = [], [], {name: [] for name in BASELINES}
+    truths, stds = [], []
     for n in range(1, steps + 1):
         at = seq.starts + n
         truth = seq.truth(at)
@@ -235,6 +245,8 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
         pred = means[n - 1][:, V_T.slice].astype(np.float64)
         raw = np.exp(0.5 * log_vars[n - 1][:, V_T.slice].astype(np.float64))
         std = raw * scale
+        truths.append((truth, ok))
+        stds.append(std)
         per_step.append(scores(pred[ok], std[ok], truth[ok], half) if ok.any() else None)
         if n == 1 and ok.any():
             inside = np.abs(pred[ok] - truth[ok]) <= raw[ok]
@@ -262,18 +274,26 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
     table = pd.concat(tables_, ignore_index=True)
     one = table[table["step"] == 1].drop(columns=["start", "step"]).reset_index(drop=True)
     base1 = {name: {k: r[0][k] for k in ("mse_percent", "px_mean")} for name, r in refs.items()}
-    return ({"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1},
-             "multi_step": multi}, one, table)
+    metrics = {"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1}, "multi_step": multi}
+    if cfg.variants and fitted is not None:
+        metrics["variants"] = others_estimator.score(
+            cfg.variants, fitted, v_now, v_before, means[:, :, V_T.slice], stds, truths, cfg.horizons,
+            lambda p, s, t: scores(p, s, t, half), refs)
+    return metrics, one, table
 
 
-def predict_seed(prm, cfg: PredictConfig, path, args, norm: Normalisation, rows, samples, others) -> tuple[dict, list, list]:
-    """One checkpoint's prediction of every source: (metrics, one-step tables, multi-step tables)."""
+def predict_seed(prm, cfg: PredictConfig, path, args, norm: Normalisation, rows, samples, others, train_seq,
+                 fitted, v_true) -> tuple[dict, list, list]:
+    """One checkpoint's prediction of every source: (metrics, one-step tables, multi-step tables).
+    ``others``: (table, info, path) per observed agent; ``train_seq``: the training pairs (the
+    std's scale); ``fitted``: the variants' parameters (they use no model: fitted once);
+    ``v_true``: the true hand per source (the one-step scores per kind of motion)."""
     model, payload = load_checkpoint(path)
     fn = NumpyModel(model)
     in_mask, shift_mask = prm.case_masks[cfg.input_case], prm.case_masks[cfg.shift_case]
     calibration, scale = None, None
     if cfg.calibrate:
-        calibration = std_scale(fn, training_sequence(args.train, in_mask), shift_mask)
+        calibration = std_scale(fn, train_seq, shift_mask)
         scale = [calibration["std_scale"][c] for c in V_NAMES]
         log.info("%s: std scale per v channel, fitted on %d one-step predictions of the training pairs: %s", path,
                  calibration["rows"], {c: round(x, 3) for c, x in calibration["std_scale"].items()})
@@ -283,11 +303,13 @@ def predict_seed(prm, cfg: PredictConfig, path, args, norm: Normalisation, rows,
     result = {"model": str(path), "seed": payload.get("seed"), "others": {}, "calibration": calibration}
     one_tabs, multi_tabs = [], []
     for seq in sources:
-        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale)
+        metrics, one, multi = predict_source(fn, seq, cfg, shift_mask, norm, scale, fitted)
+        if seq.name in v_true:
+            metrics["one_step_by_motion"] = others_estimator.by_motion(
+                one, v_true[seq.name], seq, norm.lo[V_T.slice], norm.half_range[V_T.slice], fitted, cfg.variants)
         if seq.name == "self":
-            if args.frames:
-                fr, _ = frames_table.read(args.frames)
-                metrics["within_swing"] = within_swing(multi, fr.set_index("sample")["cycle"], norm)
+            if "self" in v_true:
+                metrics["within_swing"] = within_swing(multi, v_true["self"]["cycle"], norm)
             result["self"] = metrics
         else:
             outside = np.abs(seq.v) > 1.0  # beyond the babbled tracked range on some channel
@@ -313,15 +335,32 @@ def run(args) -> int:
     if cfg.calibrate and not args.train:
         P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "
                   "scale on", str(args.params))
+    if cfg.variants and not args.train:
+        P.require(False, f"{SECTION}.variants", "are set: give the training table (--train) to fit them on",
+                  str(args.params))
     norm = Normalisation.load(args.normalisation)
     rows, samples, meta = tables.read_complete(args.test)
     if not meta.get("sequential"):
         raise DataError(args.test, "the test table is not sequential (metadata 'sequential' is not true): "
                                    "multi-step prediction needs rows in time order")
-    others = [(*read_observed(path), path) for path in args.others]
+    in_mask = prm.case_masks[cfg.input_case]
+    train_seq = training_sequence(args.train, in_mask) if args.train and (cfg.calibrate or cfg.variants) else None
+    fitted = None
+    if cfg.variants:
+        fitted = others_estimator.fit(train_seq, max(cfg.horizons), args.train)
+        log.info("variants %s fitted on %d training pairs", list(cfg.variants), fitted.rows[0])
+    v_true = {}  # the true hand per source, for the one-step scores per kind of motion
+    if args.frames:
+        v_true["self"] = frames_table.read(args.frames)[0].set_index("sample")
+    others = []
+    for path in args.others:
+        df, info = read_observed(path)
+        others.append((df, info, path))
+        v_true[info.get("agent") or Path(path).stem] = df.set_index("sample")
     per_seed, first = {}, None
     for path in paths:
-        res, one_tabs, multi_tabs = predict_seed(prm, cfg, path, args, norm, rows, samples, others)
+        res, one_tabs, multi_tabs = predict_seed(prm, cfg, path, args, norm, rows, samples, others, train_seq,
+                                                 fitted, v_true)
         key = str(res["seed"] if res["seed"] is not None else Path(path).stem)
         if key in per_seed:
             raise DataError(path, f"a second checkpoint of seed {key} (each seed once)")
@@ -329,12 +368,15 @@ def run(args) -> int:
         if first is None:
             first = (key, one_tabs, multi_tabs)
     medians, spreads = S.combine({k: {"self": v["self"], "others": v["others"]} for k, v in per_seed.items()})
-    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons)}, "model": str(args.model),
-              "seeds": list(per_seed), "test": str(args.test), "paper": PAPER,
+    result = {"params": {**cfg.__dict__, "horizons": list(cfg.horizons), "variants": list(cfg.variants)},
+              "model": str(args.model), "seeds": list(per_seed), "test": str(args.test), "paper": PAPER,
               "note": "self and others: the median over seeds of every number (spread: median, min, max, and "
                       "quartiles from 5 seeds on; per_seed: each seed's own figures)",
-              **medians, "spread": spreads,
-              "per_seed": per_seed}
+              **medians, "spread": spreads, "per_seed": per_seed}
+    if cfg.variants:
+        result["variants"] = {"names": list(cfg.variants), "fitted_on": str(args.train),
+                              "definitions": {v: others_estimator.DEFINITIONS[v] for v in cfg.variants},
+                              "fitted": fitted.to_dict(cfg.horizons)}
     key, one_tabs, multi_tabs = first
     out = Path(args.out_dir)
     meta_out = {"kind": "prediction", "model": str(paths[0]), "seed": key, "units": "px", "v": list(V_NAMES),
