@@ -39,6 +39,7 @@ NO_PAPER = (None, "")  # a row the paper has no number for
 SCALE = {"q": ["range.q"], "v": ["range.v"], "p": ["share.touch"], "s": ["share.sound"], "u": ["range.u"],
          "prediction": ["range.v", "hold_mse_percent.v"], "imitation": ["range.v"]}
 BASELINE_NAMES = {"hold": "hold still", "constant_velocity": "constant velocity",
+                  "damped_cv": "damped constant velocity (no model)",
                   "cartesian": "Cartesian controller", "cartesian_hand_centre": "hand-centre oracle"}
 
 
@@ -270,6 +271,16 @@ def _others_rows(t: _Table, prediction, src) -> None:
                     seeds=per_seed(prediction, f"others/{name}/one_step/mse_percent"))
         row["outside_babbled_range"] = outside
         _calibration(row, other["one_step"])
+        blend = ((other.get("variants") or {}).get("blend_cv") or {}).get("one_step")
+        if blend and blend.get("mse_percent") is not None:  # the measured variant that uses the model's uncertainty
+            base = _baselines(other["one_step"].get("baselines"), prediction, f"others/{name}/one_step/baselines")
+            damped = ((other.get("variants") or {}).get("damped_cv") or {}).get("one_step")
+            if damped and damped.get("mse_percent") is not None:
+                base["damped_cv"] = {"mse_percent": damped["mse_percent"], "px_mean": damped.get("px_mean"),
+                                     "seeds": per_seed(prediction, f"others/{name}/variants/damped_cv/one_step/mse_percent")}
+            t.add(task, f"{label}: the model blended with constant velocity (blend_cv)", paper, blend["mse_percent"],
+                  f"{blend.get('px_mean', float('nan')):.1f} px", baselines=base, scale="prediction",
+                  seeds=per_seed(prediction, f"others/{name}/variants/blend_cv/one_step/mse_percent"))
 
 
 IMITATION_ROWS = (("babbling", "model", "Motor babbling targets", "babbling"),

@@ -187,3 +187,18 @@ def test_the_same_codes_real_data_cell_stands_beside_with_the_ratio():
     md = S.markdown(table)
     assert "0.20 % (0.50)" in md and "the twin's error is lower in 2 of 2 cells" in md
     assert all(r["real"] is None for r in S.rows(reconstruction()))  # no study: nothing beside
+
+
+def test_the_blended_variant_of_others_stands_beside_with_the_model_free_reference():
+    pred = prediction()
+    one = {"mse_percent": 0.3, "px_mean": 4.0, "baselines": {"hold": {"mse_percent": 0.25, "px_mean": 3.7},
+                                                           "constant_velocity": {"mse_percent": 0.26, "px_mean": 3.9}}}
+    pred["others"]["piano_human"] = {"one_step": one, "variants": {
+        "blend_cv": {"one_step": {"mse_percent": 0.22, "px_mean": 3.9}},
+        "damped_cv": {"one_step": {"mse_percent": 0.19, "px_mean": 3.5}}}}
+    rows = [r for r in S.rows(prediction=pred) if r["task"] == "Prediction of others' motion"]
+    model, blend = rows[0], rows[1]
+    assert model["loses_to"] == ["hold", "constant_velocity"]
+    assert "blend_cv" in blend["measure"] and blend["ours"] == 0.22
+    assert blend["beats"] == ["hold", "constant_velocity"] and blend["loses_to"] == ["damped_cv"]
+    assert "damped constant velocity (no model)" in S.markdown(rows)
