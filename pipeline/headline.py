@@ -117,6 +117,12 @@ def prediction(doc: dict, src) -> tuple[dict, dict]:
     for name, other in doc.get("others", {}).items():
         out[f"predict_{name}_1step"] = _r(field(other, src, "one_step/mse_percent"))
         ranges[f"predict_{name}_1step"] = _spread_at(doc, f"others/{name}/one_step/mse_percent")
+        for base, b in (other["one_step"].get("baselines") or {}).items():
+            out[f"predict_{name}_1step_{base}"] = _r(b.get("mse_percent"))
+        blend = ((other.get("variants") or {}).get("blend_cv") or {}).get("one_step")
+        if blend:  # the model blended with constant velocity by their variances (docs/prediction.md)
+            out[f"predict_{name}_1step_blend_cv"] = _r(blend.get("mse_percent"))
+            ranges[f"predict_{name}_1step_blend_cv"] = _spread_at(doc, f"others/{name}/variants/blend_cv/one_step/mse_percent")
     return out, ranges
 
 
