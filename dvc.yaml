@@ -293,9 +293,10 @@ stages:
     cmd: >-
       python -m pipeline summarise --reconstruction reports/metrics/reconstruction.json
       --prediction reports/metrics/prediction.json --imitation reports/metrics/imitation.json
-      --babbling reports/metrics/babbling.json
+      --babbling reports/metrics/babbling.json --study studies/icub2019/reports/metrics.json
       --table reports/tables/summary.md --json reports/metrics/summary.json
     deps:
+      - studies/icub2019/reports/metrics.json  # the real-data study (its own dvc.yaml): the same code on the robot's data
       - reports/metrics/babbling.json
       - reports/metrics/reconstruction.json
       - reports/metrics/prediction.json
@@ -478,10 +479,11 @@ stages:
       --observed data/processed/others/piano_human.parquet --dvclive dvclive/seed_0 --recordings reports/recordings
       --babbling reports/metrics/babbling.json --study-metrics studies/icub2019/reports/metrics.json
       --study-comparison studies/icub2019/reports/comparison.json
-    # the real-data study's metrics (studies/icub2019/reports/*.json), the simulated comparison's
-    # (studies/sim_comparison, ten seeds: not in the default run) and babbling.json are read when
-    # they exist: outputs of other pipelines / stages, not deps (the page says how to make them)
+    # the real-data study's metrics are a dep: `dvc repro` runs the study (studies/icub2019/dvc.yaml)
+    # first; its comparison and the simulated comparison (studies/sim_comparison, ten seeds, not in
+    # the default run) are read when they exist (the page says how to make them)
     deps:
+      - studies/icub2019/reports/metrics.json
       - pipeline/perception/centre.py
       - pipeline/perception/config.py
       - pipeline/perception/hand.py
