@@ -87,27 +87,28 @@ def row_modalities(r: dict) -> tuple[str, ...]:
 
 
 def summary_table(summary: dict, path, babbling: dict | None) -> list[str]:
-    """The paper's Table 3 from summary.json's rows, a verdict only where the scale matches."""
+    """The paper's Table 3 from summary.json's rows: ours as the median [min-max] over seeds,
+    beside the baselines and the paper, with the verdicts summarise gave (only where every seed
+    agrees, never on a scale the simulator was tuned to), and the same code's cell on the
+    authors' real data with the sim / real ratio."""
+    from pipeline.evaluation import summary as SU
+
     rows = I.get(summary, path, "rows")
-    lines = ["| task | measure | ours, MSE% | ours, in units | paper, MSE% (real iCub) | paper, in units | "
-             "against the paper |", "|---|---|---|---|---|---|---|"]
+    lines = ["| task | measure | ours, MSE% (median [min-max] over seeds) | ours, in units | against the baselines | "
+             "paper, MSE% (real iCub) | against the paper | the same code on the robot's data (sim / real) |",
+             "|---|---|---|---|---|---|---|---|"]
     last = None
     for r in rows:
         task = r.get("task") if r.get("task") != last else ""
         last = r.get("task")
-        ours = r.get("ours")
-        if ours is None:
-            verdict, ours_txt = "-", "not run"
-        elif r.get("versus") is not None:  # a baseline row: the model against it, not the paper
-            verdict = (f"a baseline: the model's {r['versus']:.3f} % is "
-                       + ("better" if r["versus"] < ours else "**worse**"))
-            ours_txt = f"{ours:.3f}"
-        else:
-            verdict = VD.versus_paper(ours, r.get("paper"), VD.checks(babbling, row_modalities(r)), "Table 3")
-            ours_txt = f"{ours:.3f}"
-        paper = "-" if r.get("paper") is None else f"{r['paper']:.2f}"
-        lines.append(f"| {task} | {r.get('measure', '')} | {ours_txt} | {r.get('ours_units') or '-'} | {paper} | "
-                     f"{r.get('paper_units') or '-'} | {verdict} |")
+        paper = "-" if r.get("paper") is None else f"{r['paper']:.2f}" + (f" ({r['paper_units']})" if r.get("paper_units") else "")
+        if r.get("ours") is None:
+            lines.append(f"| {task} | {r.get('measure', '')} | not run | | | {paper} | - | |")
+            continue
+        r = {"ours_seeds": [r["ours"]], "loses_to": [], **r}
+        real = "" if r.get("real") is None else f"{r['real']:.2f} % ({r['sim_to_real']:.2f})"
+        lines.append(f"| {task} | {r.get('measure', '')} | {SU._ours(r)} | {r.get('ours_units') or '-'} | "
+                     f"{SU._versus_baselines(r) or '-'} | {paper} | {SU._versus_paper(r)} | {real} |")
     return lines
 
 
