@@ -139,7 +139,11 @@ class KLWeight:
 @dataclass(frozen=True)
 class Train:
     seeds: tuple[int, ...] = (0,)
-    jobs: int = 1  # seeds trained at once, one process each
+    jobs: int = 1  # processes training at once
+    # the trainings of one `train` run (seeds, and folds x seeds) go in `jobs` groups, each
+    # group trained in one process as one batched graph (pipeline/training/batched.py); a model
+    # that cannot be batched exactly (random draws in its forward pass) trains one seed per task
+    batch_seeds: bool = True
     epochs: int = 500
     batch_size: int = 256
     lr: float = 2e-3
