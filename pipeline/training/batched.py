@@ -3,8 +3,9 @@
 S models (S seeds, and possibly S different training tables, e.g. the folds of the study) train
 together: their parameters are rows of one S x P tensor, the forward pass and the loss are the
 model's own, vmapped over the S rows (``torch.func.functional_call`` + ``torch.vmap``), and
-Adam(W) updates the S x P tensor at once. Each member is still the training ``loop.fit`` does
-for its seed, to float rounding (the batched products round differently):
+torch's fused AdamW updates the rows (each member's parameters are views of its row, with
+their own moments and step counts). Each member is the training ``loop.fit`` does for its
+seed, to float rounding (batched products may round differently; here they are bit-identical):
 
 - its own initial weights (the models are built by the caller, ``build_model(..., seed=s)``);
 - its own ``torch.Generator`` seeded with its seed, drawing what ``fit`` draws, in ``fit``'s
@@ -12,10 +13,7 @@ for its seed, to float rounding (the batched products round differently):
 - its own steps per epoch (a table of n rows has n // batch_size steps), learning rate on the
   cosine of its own steps, Adam step count and bias corrections: a member with fewer steps in
   an epoch sits out the last step(s) of the group (its forward is computed, its update is not);
-- the BlockLinear gradient masks (off-block weights stay zero), applied to the S x P gradient.
-
-Adam is elementwise, so one update of the S x P tensor is S independent AdamW updates (same
-betas, eps and weight decay; a learning rate per row).
+- the BlockLinear gradient masks (off-block weights stay zero), applied to the gradients.
 
 A model whose training draws random numbers inside its forward pass (a sampled latent,
 ``sample_latent: true``, Droniou's random weighting, MoPoE's subsets) cannot be batched
@@ -32,6 +30,7 @@ from typing import Callable, Sequence
 import numpy as np
 import torch
 from torch import nn
+from torch.optim.adam import adam
 
 from pipeline.errors import DataError
 from pipeline.layout import MISSING
@@ -87,11 +86,7 @@ class _Stack:
         masks = _masks(first)
         if isinstance(masks, str):
             raise ValueError(masks)
-        self.mask = torch.ones(self.flat.shape[1])
-        for i, name in enumerate(self.names):
-            if name in masks:
-                self.mask[self.offsets[i]:self.offsets[i + 1]] = masks[name].reshape(-1)
-        self.has_mask = bool((self.mask == 0).any())
+        self.masks = masks
         buffers = [dict(m.named_buffers()) for m in models]
         self.shared = {f"m.{k}": v for k, v in buffers[0].items()
                        if all(torch.equal(v, b[k]) for b in buffers[1:])}
@@ -265,56 +260,42 @@ def fit_batched(models: Sequence[nn.Module], inputs, targets, cfg: Train, seeds:
 
 
 class _AdamW:
-    """torch.optim.AdamW (as loop.fit builds it) on the S x P parameters: each row (member)
-    has its own learning rate, and each (member, parameter) its own step count, as each model's
-    own optimizer keeps it. A parameter without a gradient at a step (not in that step's loss,
-    e.g. the latent's variance when the KL weight is 0 and z is its mean) is skipped as torch
-    skips it: no weight decay, no moment update, no step counted. Rows not active stay."""
+    """torch.optim.AdamW as loop.fit builds it (fused), on the S x P parameters: member k's
+    parameters are views of row k, with their own moments and step counts, so that each
+    member's update is the one its own optimizer would make; the members whose learning rate
+    is the same at a step share one fused call. A parameter without a gradient at a step (not
+    in that step's loss, e.g. the latent's variance when the KL weight is 0 and z is its mean)
+    is skipped as torch skips it (no weight decay, no step counted); inactive members too."""
 
     def __init__(self, stack: _Stack, weight_decay: float):
         self.stack, self.weight_decay = stack, weight_decay
-        flat = stack.flat
-        self.m, self.v = torch.zeros_like(flat), torch.zeros_like(flat)
-        self.count = torch.zeros(len(flat), len(stack.names), dtype=torch.float64)
-        self.sizes = torch.tensor(np.diff(stack.offsets))
+        self.m, self.v = torch.zeros_like(stack.flat), torch.zeros_like(stack.flat)
+        spans = list(zip(stack.offsets[:-1], stack.offsets[1:]))
+        rows = range(len(stack.flat))
+        data = stack.flat.detach()
+        self.p = [[data[k, a:b] for a, b in spans] for k in rows]
+        self.exp_avg = [[self.m[k, a:b] for a, b in spans] for k in rows]
+        self.exp_avg_sq = [[self.v[k, a:b] for a, b in spans] for k in rows]
+        self.steps = [[torch.zeros((), dtype=torch.float32) for _ in spans] for _ in rows]
+        masks = stack.masks
+        self.masks = [masks.get(n) for n in stack.names]
 
     @torch.no_grad()
     def step(self, grads: list, active: list[bool], lrs: list[float]) -> None:
-        st, b1, b2 = self.stack, *BETAS
         used = [j for j, g in enumerate(grads) if g is not None]
-        rows = None if all(active) else torch.tensor([k for k, a in enumerate(active) if a])
-        lr = torch.tensor(lrs, dtype=torch.float64)[:, None]
-        if rows is not None:
-            lr = lr[rows]
-            self.count[rows[:, None], torch.tensor(used)] += 1
-        else:
-            self.count[:, used] += 1
-        # maximal runs of consecutive parameters with a gradient: one vectorised update each
-        runs, j0 = [], None
-        for j in range(len(grads) + 1):
-            if j < len(grads) and grads[j] is not None:
-                j0 = j if j0 is None else j0
-            elif j0 is not None:
-                runs.append((j0, j))
-                j0 = None
-        for j0, j1 in runs:
-            a, b = st.offsets[j0], st.offsets[j1]
-            g = torch.cat([grads[j].reshape(len(grads[j]), -1) for j in range(j0, j1)], dim=1)
-            if st.has_mask:
-                g = g * st.mask[a:b]
-            c = self.count[:, j0:j1] if rows is None else self.count[rows, j0:j1]
-            c = c[:, :1] if bool((c == c[:, :1]).all()) else c.repeat_interleave(self.sizes[j0:j1], dim=1)
-            if rows is None:
-                p, m, v = st.flat.data[:, a:b], self.m[:, a:b], self.v[:, a:b]
-            else:
-                p, m, v, g = st.flat.data[rows, a:b], self.m[rows, a:b], self.v[rows, a:b], g[rows]
-            if self.weight_decay:
-                p.mul_((1 - lr * self.weight_decay).float())
-            m.lerp_(g, 1 - b1)
-            v.mul_(b2).addcmul_(g, g, value=1 - b2)
-            step_size = (lr / (1 - b1 ** c)).float()
-            bc2_sqrt = torch.sqrt(1 - b2 ** c).float()
-            p.sub_(step_size * m / (v.sqrt() / bc2_sqrt + EPS))
-            if rows is not None:  # indexing copied the rows: put them back
-                st.flat.data[rows, a:b] = p
-                self.m[rows, a:b], self.v[rows, a:b] = m, v
+        flat_grads = []
+        for j in used:
+            g = grads[j] if self.masks[j] is None else grads[j] * self.masks[j]
+            flat_grads.append(g.reshape(len(g), -1))
+        by_lr: dict[float, list[int]] = {}
+        for k, a in enumerate(active):
+            if a:
+                by_lr.setdefault(lrs[k], []).append(k)
+        for lr, members in by_lr.items():
+            pick = [(k, i, j) for k in members for i, j in enumerate(used)]
+            adam(
+                [self.p[k][j] for k, i, j in pick], [flat_grads[i][k] for k, i, j in pick],
+                [self.exp_avg[k][j] for k, i, j in pick], [self.exp_avg_sq[k][j] for k, i, j in pick], [],
+                [self.steps[k][j] for k, i, j in pick], fused=True, decoupled_weight_decay=True,
+                amsgrad=False, beta1=BETAS[0], beta2=BETAS[1], lr=lr, weight_decay=self.weight_decay, eps=EPS,
+                maximize=False)
