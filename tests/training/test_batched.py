@@ -130,3 +130,16 @@ def test_batch_seeds_false_keeps_one_training_per_task(tmp_path, caplog):
     assert "train.batch_seeds is false" in caplog.text
     _, payload = load_checkpoint(tmp_path / "m" / "seed_1.pt")
     assert "train_batch" not in payload
+
+
+@pytest.mark.parametrize("model_params", [{"name": "vae", "sample_latent": False}, {"name": "ffnets"},
+                                          {"name": "poe"}], ids=lambda m: m["name"])
+def test_the_comparisons_batchable_models_train_as_alone(model_params):
+    inputs, targets, cases = _table(40)
+    cfg = Train(epochs=2, batch_size=32, input_noise=0.05, input_dropout=0.3, weight_decay=0.01)
+    batched = [build_model(model_params, seed=s) for s in (0, 1)]
+    fit_batched(batched, inputs, targets, cfg, [0, 1], cases=cases)
+    for seed, model in zip((0, 1), batched):
+        alone = build_model(model_params, seed=seed)
+        fit(alone, inputs, targets, cfg, seed, cases=cases)
+        assert _max_diff(alone, model) < 1e-5
