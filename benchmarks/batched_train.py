@@ -9,8 +9,10 @@ the study's MVAE train for a few epochs on one fold's training table, four ways:
   2 x batched   2 worker processes, each one fit_batched of N/2 seeds (the stage's default)
 
 at each batch size of ``--batch`` (default 256 and 1024), and prints seconds per epoch (all N
-seeds) and the speed-up over sequential. The worker figures are the slowest worker's training
-time (process start and imports excluded), and the pool's wall time beside. With ``--study``
+seeds) and the speed-up over sequential, in two clocks: the CPU time of the training (the
+process's own, what the machine's other users do not change much) and the wall time. For the
+two-process ways the CPU figure is the busier worker's CPU time (the wall time on two free
+cores), the wall figure the slowest worker's training (process start and imports excluded). With ``--study``
 it also times the study's own layout: every fold x the first ``seeds_per_fold`` seeds, on 2
 processes, one seed per task against 2 batched groups (folds mixed in a group). The load
 average is printed before and after each measurement: the machine is shared.
@@ -43,22 +45,40 @@ def load() -> str:
     return "load %.2f %.2f %.2f" % os.getloadavg()
 
 
-def train_alone(model_params: dict, cfg, members: list[tuple]) -> float:
-    """Seconds to train ``members`` ((seed, inputs, targets, cases)) one after the other."""
+def warm_up(model_params: dict, cfg, members: list[tuple], batched: bool) -> None:
+    """An untimed epoch of two steps, so that no way pays the first call's costs (lazy
+    initialisation, kernel selection) for the others."""
+    from pipeline.models import build_model
+    from pipeline.training.batched import fit_batched
+    from pipeline.training.loop import fit
+
+    small = dataclasses.replace(cfg, epochs=1)
+    rows = 2 * cfg.batch_size
+    if batched:
+        fit_batched([build_model(model_params, seed=m[0]) for m in members], [m[1][:rows] for m in members],
+                    [m[2][:rows] for m in members], small, [m[0] for m in members], cases=[m[3][:rows] for m in members])
+    else:
+        m = members[0]
+        fit(build_model(model_params, seed=m[0]), m[1][:rows], m[2][:rows], small, m[0], cases=m[3][:rows])
+
+
+def train_alone(model_params: dict, cfg, members: list[tuple]) -> tuple[float, float, int]:
+    """(wall, CPU seconds, pid) to train ``members`` ((seed, inputs, targets, cases)) one after the other."""
     import torch
 
     from pipeline.models import build_model
     from pipeline.training.loop import fit
 
     torch.set_num_threads(1)
-    t = time.perf_counter()
+    warm_up(model_params, cfg, members, batched=False)
+    t, cpu = time.perf_counter(), time.process_time()
     for seed, x, y, c in members:
         fit(build_model(model_params, seed=seed), x, y, cfg, seed, cases=c)
-    return time.perf_counter() - t
+    return time.perf_counter() - t, time.process_time() - cpu, os.getpid()
 
 
-def train_batched(model_params: dict, cfg, members: list[tuple]) -> float:
-    """Seconds to train ``members`` as one batched graph."""
+def train_batched(model_params: dict, cfg, members: list[tuple]) -> tuple[float, float, int]:
+    """(wall, CPU seconds, pid) to train ``members`` as one batched graph."""
     import torch
 
     from pipeline.models import build_model
@@ -66,33 +86,40 @@ def train_batched(model_params: dict, cfg, members: list[tuple]) -> float:
 
     torch.set_num_threads(1)
     seeds = [m[0] for m in members]
+    warm_up(model_params, cfg, members, batched=True)
     models = [build_model(model_params, seed=s) for s in seeds]
-    t = time.perf_counter()
+    t, cpu = time.perf_counter(), time.process_time()
     fit_batched(models, [m[1] for m in members], [m[2] for m in members], cfg, seeds, cases=[m[3] for m in members])
-    return time.perf_counter() - t
+    return time.perf_counter() - t, time.process_time() - cpu, os.getpid()
 
 
-def on_two(fn, model_params, cfg, tasks: list[list[tuple]]) -> tuple[float, float]:
-    """(slowest worker's training seconds, pool wall seconds) of ``fn`` over ``tasks`` on 2 processes."""
+def on_two(fn, model_params, cfg, tasks: list[list[tuple]]) -> tuple[float, float, float]:
+    """(slowest worker's training wall seconds, busier worker's CPU seconds, pool wall seconds)
+    of ``fn`` over ``tasks`` on 2 processes."""
     t = time.perf_counter()
-    seconds = workers.run(fn, [(model_params, cfg, members) for members in tasks], 2)
-    wall = time.perf_counter() - t
-    per_worker = [sum(seconds[i::2]) for i in range(2)]  # tasks alternate over 2 workers (about)
-    return max(per_worker), wall
+    results = workers.run(fn, [(model_params, cfg, members) for members in tasks], 2)
+    pool = time.perf_counter() - t
+    wall, cpu = {}, {}
+    for w, c, pid in results:
+        wall[pid] = wall.get(pid, 0.0) + w
+        cpu[pid] = cpu.get(pid, 0.0) + c
+    return max(wall.values()), max(cpu.values()), pool
 
 
 def measure(label: str, model_params: dict, cfg, members: list[tuple], epochs: int) -> None:
     n = len(members)
     half = [members[: (n + 1) // 2], members[(n + 1) // 2:]]
     print(f"-- {label}: {n} trainings, batch {cfg.batch_size}, {epochs} epochs; {load()}", flush=True)
-    base = train_alone(model_params, cfg, members)
-    rows = [("sequential (1 process)", base, None)]
-    rows.append(("batched (1 process)", train_batched(model_params, cfg, members), None))
-    rows.append(("2 processes, one seed per task", *on_two(train_alone, model_params, cfg, [[m] for m in members])))
-    rows.append(("2 processes x batched", *on_two(train_batched, model_params, cfg, half)))
-    for name, seconds, wall in rows:
-        extra = f"   (pool wall {wall:.1f} s)" if wall is not None else ""
-        print(f"   {name:32s} {seconds / epochs:7.3f} s/epoch for all {n}  {base / seconds:5.2f}x{extra}", flush=True)
+    rows = [("sequential (1 process)", *train_alone(model_params, cfg, members)[:2], None),
+            ("batched (1 process)", *train_batched(model_params, cfg, members)[:2], None),
+            ("2 processes, one seed per task", *on_two(train_alone, model_params, cfg, [[m] for m in members])),
+            ("2 processes x batched", *on_two(train_batched, model_params, cfg, half))]
+    wall0, cpu0 = rows[0][1], rows[0][2]
+    print(f"   {'':32s} {'CPU s/epoch':>12s} {'speed-up':>8s} {'wall s/epoch':>13s} {'speed-up':>8s}")
+    for name, wall, cpu, pool in rows:
+        extra = f"   (pool wall {pool:.1f} s with start-up)" if pool is not None else ""
+        print(f"   {name:32s} {cpu / epochs:12.3f} {cpu0 / cpu:7.2f}x {wall / epochs:13.3f} {wall0 / wall:7.2f}x{extra}",
+              flush=True)
     print(f"   {load()}", flush=True)
 
 
