@@ -143,3 +143,13 @@ def test_the_comparisons_batchable_models_train_as_alone(model_params):
         alone = build_model(model_params, seed=seed)
         fit(alone, inputs, targets, cfg, seed, cases=cases)
         assert _max_diff(alone, model) < 1e-5
+
+
+def test_a_diverging_member_is_named_by_its_seed():
+    from pipeline.errors import DivergedError
+
+    inputs, targets, cases = _table(40)
+    models = [build_model(MVAE, seed=s) for s in (4, 7)]
+    with pytest.raises(DivergedError, match=r"seed [47]\)") as info:
+        fit_batched(models, inputs, targets, Train(epochs=20, batch_size=32, lr=1e6), [4, 7], cases=cases)
+    assert info.value.key == "train.lr"
