@@ -153,3 +153,24 @@ def test_a_diverging_member_is_named_by_its_seed():
     with pytest.raises(DivergedError, match=r"seed [47]\)") as info:
         fit_batched(models, inputs, targets, Train(epochs=20, batch_size=32, lr=1e6), [4, 7], cases=cases)
     assert info.value.key == "train.lr"
+
+
+def test_the_stage_batched_or_not_writes_the_same_weights_on_folds(tmp_path):
+    rows = synthetic_rows(160)
+    mat = write_mat(tmp_path / "train.mat", paired_mat(rows[np.random.default_rng(0).permutation(160)]))
+    params = small_params(tmp_path, mat, folds=2, seeds=[0, 1], epochs=2)  # seeds_per_fold 1: seed 0 on each fold
+    assert main(["prepare", "--params", str(params), "--out-dir", str(tmp_path / "data")]) == 0
+    weights = {}
+    for batch in (True, False):
+        p = tmp_path / f"batch_{batch}.yaml"
+        p.write_text(params.read_text().replace("jobs: 1", f"jobs: 1\n  batch_seeds: {str(batch).lower()}"))
+        assert main(["train", "--params", str(p), "--splits", str(tmp_path / "data" / "splits"), "--out-dir",
+                     str(tmp_path / f"m_{batch}"), "--live-dir", str(tmp_path / f"live_{batch}")]) == 0
+        found = sorted((tmp_path / f"m_{batch}").rglob("*.pt"))
+        assert ("train_batch" in load_checkpoint(found[0])[1]) == batch
+        weights[batch] = {str(f.relative_to(f.parents[1])): load_checkpoint(f)[0].state_dict() for f in found}
+    assert sorted(weights[True]) == ["fold_0/seed_0.pt", "fold_1/seed_0.pt"]  # two folds in one group
+    assert weights[True].keys() == weights[False].keys()
+    for name, state in weights[True].items():
+        for k, v in state.items():
+            assert torch.allclose(v, weights[False][name][k], atol=1e-5), (name, k)
