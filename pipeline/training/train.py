@@ -175,8 +175,9 @@ def plan_groups(todo: list[tuple], rows: dict, prm) -> tuple[list[list[tuple]], 
     groups = []
     for members in classes.values():
         k = max(1, round(jobs * len(members) / len(todo)))
-        groups += [list(g) for g in np.array_split(np.array(members, dtype=object), k) if len(g)]
-    return [[tuple(j) for j in g] for g in groups], None
+        bounds = [round(i * len(members) / k) for i in range(k + 1)]  # k consecutive groups, sizes within 1
+        groups += [members[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    return groups, None
 
 
 def run(args) -> int:
