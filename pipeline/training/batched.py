@@ -246,11 +246,11 @@ def fit_batched(models: Sequence[nn.Module], inputs, targets, cfg: Train, seeds:
             opt.step(list(grads), active, lrs)
             for k in range(s):
                 if active[k]:
-                    last_parts[k] = {name: v[k] for name, v in parts.items()}
+                    last_parts[k] = parts  # each member's parts of its last step, read at the epoch's end
         stack.write_back(models)
         for k in range(s):
             logs[k] = {"loss": totals[k] / steps[k], "kl_weight": kl_weight, "lr": lrs[k],
-                       **{name: float(v) for name, v in last_parts[k].items()}}
+                       **{name: float(v[k]) for name, v in last_parts[k].items()}}
         if on_epoch is not None and on_epoch(epoch, logs):
             break
     stack.write_back(models)
