@@ -452,17 +452,16 @@ def comparison_section(b: Build) -> None:
 
     s = b.page.section("Comparison with other models (Table 4, simulated)")
     a = b.args
-    cmp_, why = I.optional(a.comparison, I.metrics, "the `compare` stage writes it")
+    cmp_, why = I.optional(a.comparison, I.metrics, "the simulated comparison writes it, "
+                           "`bash studies/sim_comparison/run.sh` (not part of the default run)")
     if cmp_ is None:
         b.page.missing(s, "Comparison", why)
         return
     n = sorted({len(m.get("seeds", [])) for m in cmp_.get("models", [])})
-    cp = b.prm_raw.get("comparison", {})
-    s.body += [f"**The main pipeline's quick comparison, not the paper's protocol**: {'/'.join(map(str, n))} "
-               f"seed(s) per model, the baselines at {cp.get('epochs_scale', '?')} x their recipes' epochs "
-               f"(`params.yaml: comparison`), on the simulated data; the paper's numbers are the real iCub's. "
-               f"The ten-seed comparison at full budget is the real-data one above. From "
-               f"{b.source(a.comparison)}:", "",
+    s.body += [f"The comparison's models on the simulated data (`studies/sim_comparison`): {'/'.join(map(str, n))} "
+               f"seed{'s' if n != [1] else ''} per model, each at its recipe's epochs (the table's column); the "
+               f"paper's numbers are the real iCub's, so no cell here is judged against them. A model is not marked "
+               f"best: the rows differ in their training budgets. From {b.source(a.comparison)}:", "",
                *PT.comparison_table(cmp_, a.comparison, a.comparison_params, b.prm_raw), ""]
     s.links.append(Path(a.comparison))
     path = b.timed("comparison", chart, b.figure_path("comparison"), cmp_, b.cfg.dpi)
