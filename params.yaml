@@ -136,7 +136,8 @@ train:
   - 0
   - 1
   - 2
-  jobs: 2
+  jobs: 2               # processes; the seeds of a process train as one batched graph (batch_seeds)
+  batch_seeds: true
   epochs: 800
   batch_size: 256
   lr: 0.002

@@ -80,7 +80,8 @@ train:
   - 7
   - 8
   - 9
-  jobs: 2
+  jobs: 2               # processes; the trainings of a process train as one batched graph (batch_seeds)
+  batch_seeds: true
   epochs: 1000
   batch_size: 256
   lr: 0.002
