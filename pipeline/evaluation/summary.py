@@ -300,8 +300,14 @@ def _imitation_rows(t: _Table, imitation) -> None:
         notes = res.get("notes")
         if notes:
             f2 = lambda x: "n/a" if x is None else f"{x:.2f}"  # precision is undefined when nothing is played
-            units += (f"; keys: precision {f2(notes.get('precision'))}, recall {f2(notes.get('recall'))} "
-                      f"({len(notes['played'])} played, {len(notes['demonstrated'])} demonstrated)")
+            reps = [n for n in per_seed(imitation, f"targets/{target}/{controller}/notes") if isinstance(n, dict)]
+            if len(reps) > 1:  # each repetition's own keys: matched of demonstrated, precision
+                units += "; keys per repetition: " + ", ".join(
+                    f"{n.get('matched', '?')}/{len(n.get('demonstrated', []))} (precision {f2(n.get('precision'))}, "
+                    f"{len(n.get('played', []))} played)" for n in reps)
+            else:
+                units += (f"; keys: precision {f2(notes.get('precision'))}, recall {f2(notes.get('recall'))} "
+                          f"({len(notes['played'])} played, {len(notes['demonstrated'])} demonstrated)")
         versus, beside = None, {}
         versus_seeds = None
         if controller == "cartesian":  # a baseline: what counts is that the model's loop beats it
