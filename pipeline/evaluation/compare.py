@@ -150,7 +150,7 @@ SVG_RC = {"svg.hashsalt": "pipeline.evaluation.compare", "svg.fonttype": "none"}
 
 
 def chart(path, result: dict, dpi: int = 110, min_seeds: int = 5) -> Path:
-    """The paper's comparison chart (its Fig. 12), as PNG or SVG by the path's suffix: per case,
+    """The paper's comparison chart (its Fig. 11), as PNG or SVG by the path's suffix: per case,
     a point per model at its median MSE% with whiskers Q1-Q3 (only from ``min_seeds`` seeds or
     more), the paper's median as a red diamond with its Q1-Q3; log axis, no bars (a bar length
     means nothing on a log axis)."""
@@ -198,7 +198,7 @@ def chart_figure(result: dict, min_seeds: int = 5):
         ax.set_title(CASE_LABELS[c], fontsize=10)
         ax.set_xlabel("MSE% (log axis)", fontsize=8)
         ax.tick_params(labelsize=8)
-    axes[0].set_yticks(np.arange(len(models)), [f"{m['label']} ({len(m.get('seeds', []))} seeds)" for m in models])
+    axes[0].set_yticks(np.arange(len(models)), [f"{m['label']} ({_seeds(len(m.get('seeds', [])))})" for m in models])
     axes[0].set_ylim(len(models) - 0.5, -0.5)  # the first model on top
     handles, labels = axes[0].get_legend_handles_labels()
     for ax in axes[1:]:
@@ -212,6 +212,11 @@ def chart_figure(result: dict, min_seeds: int = 5):
     return fig
 
 
+def _seeds(n: int) -> str:
+    """'1 seed', '2 seeds'."""
+    return f"{n} seed" + ("" if n == 1 else "s")
+
+
 def _chart_panel(ax, models: list[dict], case: str, min_seeds: int) -> None:
     """One case: per model our median (whiskers from ``min_seeds`` seeds) and the paper's."""
     for i, m in enumerate(models):
@@ -221,7 +226,7 @@ def _chart_panel(ax, models: list[dict], case: str, min_seeds: int) -> None:
                     xerr=[[sc["median"] - sc["q1"]], [sc["q3"] - sc["median"]]] if whisk else None,
                     fmt="o", color="tab:blue", ecolor="black", capsize=3, ms=5,
                     label="ours: median" + (" [Q1; Q3]" if whisk else "") if i == 0 else None)
-        seeds = "" if whisk else f" ({sc.get('n', '?')} seed{'s' if sc.get('n') != 1 else ''})"
+        seeds = "" if whisk else (f" ({_seeds(sc['n'])})" if "n" in sc else " (? seeds)")
         ax.text(max(sc["q3"] if whisk else sc["median"], sc["median"]) * 1.15, i - 0.12, f"{sc['median']:.2f}" + seeds,
                 fontsize=6.5, va="center")
         p = (m.get("paper") or {}).get(case)

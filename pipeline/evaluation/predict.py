@@ -204,7 +204,7 @@ def scores(pred: np.ndarray, std: np.ndarray, truth: np.ndarray, half: np.ndarra
 def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation) -> dict:
     """Scores per step ahead over the rollouts whose predicted sample is still in the babbling
     cycle (swing) of the start: the part of the future that the present can tell (the paper's
-    Fig. 8 starts 2 steps into a swing and follows it)."""
+    Fig. 6 starts 2 steps into a swing and follows it)."""
     half, lo = norm.half_range[V_T.slice], norm.lo[V_T.slice]
     same = cycle_of.reindex(table["start"]).to_numpy() == cycle_of.reindex(table["sample"]).to_numpy()
     out = {}

@@ -220,7 +220,7 @@ def prediction_table(m: dict, path, babbling: dict | None = None, real: bool = F
 
 def swing_table(multi, cycles) -> list[str]:
     """Within the swing in progress (the predicted sample in the start's babbling cycle, as
-    the paper's Fig. 8 follows one swing): per step ahead, the model beside holding still and
+    the paper's Fig. 6 follows one swing): per step ahead, the model beside holding still and
     constant velocity, px per eye, computed from the rollouts table and the frames' cycles."""
     import numpy as np
 

@@ -394,15 +394,18 @@ def multi_step_figure(b: Build, s, multi: pd.DataFrame, pm: dict | None) -> None
         swing = PG.swing_table(multi, frames_cycle)
         if swing:
             s.body += ["Within the swing in progress (rollouts whose predicted sample is still in the start's "
-                       "babbling cycle, as the paper's Fig. 8 follows one swing), px per eye, from "
+                       "babbling cycle, as the paper's Fig. 6 follows one swing), px per eye, from "
                        f"{b.source(b.args.multi_step)} and the frames' cycles:", "", *swing, ""]
     path = b.timed("multi_step", FIG.multi_step, b.figure_path("prediction_multi_step"), multi, ms, "self",
                    b.cfg.multi_step_start, b.cfg.dpi, frames_cycle)
     b.page.figure(s, path, "multi-step prediction", "One open-loop rollout (the prediction fed back as the next "
                   "input) against the truth, per coordinate, started two samples into a babbling swing as the "
-                  "paper's figure (the dotted lines: the next swings' starts); the last panel: the error per eye "
-                  "against the steps ahead over all rollouts, the model beside holding still and constant "
-                  "velocity (dots: the horizons of prediction.json).")
+                  "paper's Fig. 6 (the dotted lines: the next swings' starts); the band is +/- one predicted std as "
+                  "the model outputs it at each step (px, scaled by the one-step calibration), not propagated along "
+                  "the rollout, which is why it stays narrow while the error grows. The last panel: the error per "
+                  "eye against the steps ahead over all rollouts (their number falls at long horizons where the "
+                  "test run ends; the title gives it), the model beside holding still and constant velocity "
+                  "(dots: the horizons of prediction.json; a baseline beyond the axis is marked off scale).")
 
 
 def imitation_section(b: Build) -> None:
@@ -468,7 +471,7 @@ def comparison_section(b: Build) -> None:
     path = b.timed("comparison", chart, b.figure_path("comparison"), cmp_, b.cfg.dpi)
     b.page.figure(s, path, "comparison chart", "Per case, each model's median MSE% (point) with whiskers Q1-Q3 "
                   "where it has five seeds or more, the paper's median (red diamond) with its Q1-Q3; log axis, no bars: "
-                  "the paper's Fig. 12.")
+                  "the paper's Fig. 11.")
 
 
 def summary_section(b: Build) -> None:

@@ -21,7 +21,8 @@ def titles(monkeypatch):
     save = FIG._save
 
     def spy(fig, path, dpi, **kw):
-        seen[path.name] = (fig._suptitle.get_text() if fig._suptitle else "", [a.get_title() for a in fig.axes])
+        flat = lambda t: t.replace("\n", " ")  # noqa: E731  (titles are wrapped to the figure's width)
+        seen[path.name] = (flat(fig._suptitle.get_text()) if fig._suptitle else "", [flat(a.get_title()) for a in fig.axes])
         seen[path.name + ":lines"] = [line for a in fig.axes for line in a.get_lines()]
         seen[path.name + ":bars"] = sum(len(a.patches) for a in fig.axes)
         seen[path.name + ":errorbars"] = [(c.has_xerr, a.get_title()) for a in fig.axes for c in a.containers
@@ -65,7 +66,7 @@ def test_the_titles_name_the_rows_they_draw(tmp_path, titles):
     sup, axes = titles["multi.png"]
     assert "from sample 14, 2 samples into its swing" in sup  # cycle 2 starts at sample 12
     assert any("error at step n" in t for t in axes)
-    labels = {line.get_label() for line in titles["multi.png:lines"]}
+    labels = {line.get_label().split(" (")[0] for line in titles["multi.png:lines"]}  # '(off scale ...)'
     assert {"model", "hold still", "constant velocity"} <= labels
 
     traj, _ = imitation_tables()
