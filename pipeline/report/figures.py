@@ -483,7 +483,7 @@ def zoom(ax, xs, ys, margin: float = 0.08, least: float = 10.0) -> None:
     pad = max(least, margin * max(x1 - x0, y1 - y0))
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y1 + pad, y0 - pad)  # image rows grow downwards
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
 
 
 def imitation_image_figure(traj: pd.DataFrame, keys: dict | None = None):

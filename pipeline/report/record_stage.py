@@ -5,7 +5,8 @@
     python -m pipeline record prediction --one-step reports/predictions/one_step.parquet \
         --multi-step reports/predictions/multi_step.parquet --out reports/recordings/prediction.rrd
     python -m pipeline record imitation --trajectories reports/imitation/trajectories.parquet \
-        --notes reports/imitation/notes.parquet --out reports/recordings/imitation.rrd
+        --notes reports/imitation/notes.parquet --mcap data/raw/babbling.mcap --frames data/processed/frames.parquet \
+        --out reports/recordings/imitation.rrd
     python -m pipeline record tracking --mcap data/raw/babbling.mcap --frames data/processed/frames.parquet \
         --out reports/recordings/tracking.rrd
 """
@@ -39,6 +40,11 @@ def add_arguments(parser) -> None:
         elif kind == "imitation":
             p.add_argument("--trajectories", default="reports/imitation/trajectories.parquet", help="executed trajectories of `imitate`")
             p.add_argument("--notes", default="reports/imitation/notes.parquet", help="'' for none")
+            p.add_argument("--mcap", default="data/raw/babbling.mcap",
+                           help="the babbling capture: the eye views' images (the frame nearest in joint angles to "
+                                "each step of the model's run); '' for blank eye views")
+            p.add_argument("--frames", default="data/processed/frames.parquet",
+                           help="the babbling's frames (sample, q, v_true): which frame is nearest")
         else:
             p.add_argument("--mcap", default="data/raw/babbling.mcap", help="the babbling capture (images)")
             p.add_argument("--frames", default="data/processed/frames.parquet", help="frames of `track` (tracked points)")
@@ -72,9 +78,12 @@ def run(args) -> int:
     elif args.kind == "imitation":
         notes = I.notes(args.notes) if args.notes else None
         traj = I.imitation(args.trajectories)
-        rid = RC.recording_id(args.kind, {"trajectories": args.trajectories, "notes": args.notes or None},
-                              {"arm_links": cfg.arm_links, "meshes": cfg.meshes})
-        out = RC.write_imitation(args.out, traj, notes, cfg.arm_links, rid, cfg.meshes)
+        backgrounds = (RC.babbling_backgrounds(traj, RC.background_frames(args.frames), args.mcap, cfg.jpeg_quality, args.frames)
+                       if args.mcap else None)
+        rid = RC.recording_id(args.kind, {"trajectories": args.trajectories, "notes": args.notes or None,
+                                          "mcap": args.mcap or None, "frames": args.frames if args.mcap else None},
+                              {"arm_links": cfg.arm_links, "meshes": cfg.meshes, "jpeg_quality": cfg.jpeg_quality})
+        out = RC.write_imitation(args.out, traj, notes, cfg.arm_links, rid, cfg.meshes, backgrounds)
     else:
         frames = I.frames(args.frames)
         rid = RC.recording_id(args.kind, {"mcap": args.mcap, "frames": args.frames},

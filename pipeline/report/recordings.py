@@ -2,6 +2,10 @@
 
 Entity paths (every name derived from ``pipeline.layout`` or the input tables; docs/inspection.md):
 
+Every time series breaks (a Clear, which rerun's time series view draws as a hole) where its
+values are missing and, on ``sample``, where the test split skips samples; the time series
+views hide their legends (the view's name gives the colours; hovering a line names it).
+
 - reconstruction.rrd: ``reconstruction/<case>/<block>/<channel>/{true,mean,upper,lower}``,
   e.g. ``reconstruction/complete/q_t/shoulder_pitch/mean``; <block> is a layout block (q_t,
   q_prev, ...), values in physical units (normalisation.json), upper/lower = mean +/- one std;
@@ -10,7 +14,9 @@ Entity paths (every name derived from ``pipeline.layout`` or the input tables; d
   ``prediction/multi_step/<source>/<eye>/{true,mean}`` (line strips of the rollout in the image
   plane, eye L or R) and ``.../std`` (points at the predicted means, radius = the predicted std)
   on ``start`` (the sample a rollout starts from) and on ``sample`` at that sample.
-- imitation.rrd: ``imitation/<target>/<eye>/{target,model,cartesian}`` (image plane),
+- imitation.rrd: ``imitation/<target>/<eye>/{target,model,cartesian}`` (image plane) over
+  ``imitation/<target>/<eye>/background`` (the babbling's eye image nearest in joint angles to
+  each step of the model's run, on ``step`` and ``time``; absent without a capture),
   ``imitation/<target>/<controller>/v/<v>/{target,executed,true}`` (px),
   ``imitation/<target>/<controller>/arm/<link>`` (a transform per step, its mesh below it) and
   ``imitation/<target>/<controller>/keys`` (notes played); timelines ``step`` and ``time``.
@@ -23,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -88,23 +95,63 @@ def _style(rec, entity: str, series: str, name: str | None = None) -> None:
     rec.log(entity, rr.SeriesLines(colors=[colour], widths=[width], names=[name or series]), static=True)
 
 
-def _scalars(rec, entity: str, indexes: dict[str, np.ndarray], values: np.ndarray) -> None:
+def _time_columns(indexes: dict[str, np.ndarray], rows) -> list:
+    return [rr.TimeColumn(k, sequence=np.asarray(v, dtype=np.int64)[rows]) if k != "time"
+            else rr.TimeColumn(k, duration=np.asarray(v, dtype=np.float64)[rows]) for k, v in indexes.items()]
+
+
+def breaks(indexes: dict[str, np.ndarray], values: np.ndarray, gaps: str | None = None) -> list[dict[str, np.ndarray]]:
+    """Where a series' line must break, as the times of a Clear (rerun's time series view
+    draws a Clear as a hole in the line; a NaN is not drawn but joined across): at the first
+    row of every run of non-finite values (on every timeline), and, on the ``gaps`` timeline,
+    one tick after the last row before a jump of more than one (a gap in the samples)."""
+    values = np.asarray(values, dtype=np.float64)
+    ok = np.isfinite(values)
+    out = []
+    first_bad = np.nonzero(~ok & np.concatenate([[True], ok[:-1]]))[0]
+    first_bad = first_bad[first_bad > 0] if ok.any() else first_bad[:0]
+    if len(first_bad):
+        out.append({k: np.asarray(v)[first_bad] for k, v in indexes.items()})
+    if gaps is not None:
+        t = np.asarray(indexes[gaps], dtype=np.int64)
+        jump = np.nonzero(np.diff(t) > 1)[0]
+        if len(jump):
+            out.append({gaps: t[jump] + 1})
+    return out
+
+
+def _scalars(rec, entity: str, indexes: dict[str, np.ndarray], values: np.ndarray, gaps: str | None = None) -> None:
+    """The finite values as Scalars on every timeline of ``indexes``, the line broken (a
+    Clear) where values are missing and, on the ``gaps`` timeline, where the samples jump."""
     values = np.asarray(values, dtype=np.float64)
     ok = np.isfinite(values)
     if not ok.any():
         return
-    cols = [rr.TimeColumn(k, sequence=np.asarray(v, dtype=np.int64)[ok]) if k != "time"
-            else rr.TimeColumn(k, duration=np.asarray(v, dtype=np.float64)[ok]) for k, v in indexes.items()]
-    rec.send_columns(entity, indexes=cols, columns=rr.Scalars.columns(scalars=values[ok]))
+    rec.send_columns(entity, indexes=_time_columns(indexes, ok), columns=rr.Scalars.columns(scalars=values[ok]))
+    for at in breaks(indexes, values, gaps):
+        n = len(next(iter(at.values())))
+        rec.send_columns(entity, indexes=_time_columns(at, slice(None)),
+                         columns=rr.Clear.columns(is_recursive=np.zeros(n, dtype=bool)))
 
 
-def _band(rec, base: str, indexes, true, mean, std, label: str | None = None) -> None:
-    """true / mean / upper / lower series under ``base``, named "<label> <series>"."""
+def _band(rec, base: str, indexes, true, mean, std, label: str | None = None, gaps: str | None = None) -> None:
+    """true / mean / upper / lower series under ``base``, named "<label> <series>", each
+    broken where it is missing or where the ``gaps`` timeline jumps."""
     for series, values in (("true", true), ("mean", mean), ("upper", mean + std), ("lower", mean - std)):
         if values is None:
             continue
         _style(rec, f"{base}/{series}", series, f"{label} {series}" if label else None)
-        _scalars(rec, f"{base}/{series}", indexes, values)
+        _scalars(rec, f"{base}/{series}", indexes, values, gaps)
+
+
+BAND_KEY = "black: true, blue: mean, light blue: mean +/- one std"
+NO_LEGEND = rrb.PlotLegend(visible=False)  # a legend of four or more series covers half a panel: names on hover
+
+
+def series_view(origin: str, name: str, legend=NO_LEGEND, **kw) -> rrb.TimeSeriesView:
+    """A time series view whose legend hides no data: hidden (the view's name says the
+    colours; hovering a line names it) unless ``legend`` places it."""
+    return rrb.TimeSeriesView(origin=origin, name=name, plot_legend=legend, **kw)
 
 
 def _image_bounds() -> rrb.VisualBounds2D:
@@ -128,8 +175,8 @@ def reconstruction_blueprint(cases, norm: Normalisation) -> rrb.Blueprint:
     +/- one std band of that channel only); the t-1 channels are in the entity tree."""
     tabs = []
     for case in cases:
-        views = [rrb.TimeSeriesView(origin=reconstruction_entity(case, c, "x").rsplit("/", 1)[0],
-                                    name=f"{case}: {layout.CHANNELS[c]} ({norm.units[c]})")
+        views = [series_view(reconstruction_entity(case, c, "x").rsplit("/", 1)[0],
+                             f"{case}: {layout.CHANNELS[c]} ({norm.units[c]}; {BAND_KEY})")
                  for b in layout.BLOCKS.values() if b.time == "t" for c in range(b.start, b.stop)]
         tabs.append(rrb.Grid(*views, name=case, grid_columns=4))
     return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=False)
@@ -145,7 +192,7 @@ def write_reconstruction(path, model, rows, samples, masks: dict[str, np.ndarray
         for case, (mean, std) in tqdm(preds.items(), desc="reconstruction.rrd", unit="case"):
             for c in range(layout.DIM):
                 base = reconstruction_entity(case, c, "x").rsplit("/", 1)[0]
-                _band(rec, base, idx, truth[:, c], mean[:, c], std[:, c], label=layout.CHANNELS[c])
+                _band(rec, base, idx, truth[:, c], mean[:, c], std[:, c], label=layout.CHANNELS[c], gaps="sample")
 
     return save(path, reconstruction_blueprint(list(masks), norm), fill, "reconstruction", recording_id)
 
@@ -161,7 +208,8 @@ def write_prediction(path, one: pd.DataFrame, multi: pd.DataFrame, recording_id:
             idx = {"sample": d["sample"].to_numpy()}
             for v in I.V:
                 m, s = d[f"mean.{v}"].to_numpy(float), d[f"std.{v}"].to_numpy(float)
-                _band(rec, f"prediction/one_step/{src}/{v}", idx, d[f"true.{v}"].to_numpy(float), m, s, label=v)
+                _band(rec, f"prediction/one_step/{src}/{v}", idx, d[f"true.{v}"].to_numpy(float), m, s, label=v,
+                      gaps="sample")  # the held-out segments: no line across the samples between them
             dm = multi[multi["source"].astype(str) == src]
             starts = np.sort(dm["start"].unique())[::every]
             for eye in I.EYES:
@@ -184,7 +232,7 @@ def write_prediction(path, one: pd.DataFrame, multi: pd.DataFrame, recording_id:
         views.append(rrb.Vertical(
             rrb.Horizontal(*[rrb.Spatial2DView(origin=f"prediction/multi_step/{src}/{eye}", name=f"{src}: {I.EYE_NAMES[eye]} eye, rollout",
                                                visual_bounds=_image_bounds()) for eye in I.EYES]),
-            rrb.Grid(*[rrb.TimeSeriesView(origin=f"prediction/one_step/{src}/{v}", name=f"{src}: one step, {v} (px)")
+            rrb.Grid(*[series_view(f"prediction/one_step/{src}/{v}", f"{src}: one step, {v} (px; {BAND_KEY})")
                        for v in I.V], grid_columns=2),
             name=src))
     return save(path, rrb.Blueprint(rrb.Tabs(*views)), fill, "prediction", recording_id)
@@ -237,7 +285,9 @@ def _step_of(times: np.ndarray, steps: np.ndarray, t: float) -> int:
 
 
 def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links, recording_id: str,
-                    meshes: bool = True) -> dict:
+                    meshes: bool = True, backgrounds: Backgrounds | None = None) -> dict:
+    """``backgrounds``: the babbling's eye images behind the paths (``babbling_backgrounds``);
+    None: the eye views are blank, and their names say so."""
     geometry = _link_geometry(links, meshes)
     runs = [(key, g.sort_values("step")) for key, g in traj.groupby(["target", "controller"], sort=False)]
     targets = list(dict.fromkeys(traj["target"].astype(str)))
@@ -248,9 +298,104 @@ def write_imitation(path, traj: pd.DataFrame, notes: pd.DataFrame | None, links,
         for target in targets:  # the simulation's world frame: z up (pipeline/simulation)
             rec.log(f"imitation/{target}", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for r, ((target, ctrl), g) in enumerate(tqdm(runs, desc="imitation.rrd", unit="run")):
-            _log_run(rec, target, ctrl, g, drawn[target] == ctrl, poses[r], links, geometry, notes)
+            _log_run(rec, target, ctrl, g, drawn[target] == ctrl, poses[r], links, geometry, notes, backgrounds)
 
-    return save(path, imitation_blueprint(runs, targets, notes), fill, "imitation", recording_id)
+    return save(path, imitation_blueprint(runs, targets, notes, backgrounds), fill, "imitation", recording_id)
+
+
+@dataclass
+class Backgrounds:
+    """The eye images behind the imitation's paths: per target, the babbling frame nearest in
+    joint angles to each step of one run (the imitation loop keeps no image; the babbling saw
+    the same scene from the same eyes)."""
+
+    controller: dict[str, str]  # target -> the run whose steps the images follow
+    samples: dict[str, np.ndarray]  # target -> the babbling sample shown at each step of that run
+    q_deg: dict[str, float]  # target -> median joint-angle distance (deg) of those frames to the run
+    hand_px: dict[str, dict[str, float]]  # target -> eye (L, R) -> median hand offset (px), frame vs run, truths
+    images: dict[str, dict[int, bytes]]  # eye (L, R) -> sample -> JPEG
+
+
+BACKGROUND_RUN = "model"  # the paper's method: its run's steps pick the frames (the longest run without it)
+
+
+def babbling_backgrounds(traj: pd.DataFrame, frames: pd.DataFrame, mcap, jpeg_quality: int = 80,
+                         frames_path="frames") -> Backgrounds:
+    """For each target, the nearest babbling frame (Euclidean distance over the four joint
+    angles, deg) to every step of the model's run, and those frames' eye images from the
+    capture ``mcap`` (JPEG). ``frames``: the babbling's frames table (sample, q.*, v_true.*)."""
+    import cv2
+
+    from pipeline.perception import recording as R
+
+    missing = [c for c in BACKGROUND_COLUMNS if c not in frames.columns]
+    if missing:
+        raise DataError(frames_path, f"no column '{missing[0]}': the backgrounds need the babbling's joint angles",
+                        column=missing[0])
+    fq = frames[[f"q.{j}" for j in layout.JOINTS]].to_numpy(np.float64)
+    ok = np.isfinite(fq).all(1)
+    fq, fv = fq[ok], frames[[f"v_true.{v}" for v in I.V]].to_numpy(np.float64)[ok]
+    fsample = frames["sample"].to_numpy(np.int64)[ok]
+    if not len(fq):
+        raise DataError(frames_path, "no frame with all four joint angles", column="q")
+    out = Backgrounds({}, {}, {}, {}, {e: {} for e in I.EYES})
+    for (target, ctrl), g in _background_runs(traj).items():
+        q = g[[f"q.{j}" for j in layout.JOINTS]].to_numpy(np.float64)
+        d = np.linalg.norm(q[:, None, :] - fq[None, :, :], axis=2)
+        near = np.argmin(np.where(np.isnan(d), np.inf, d), axis=1)
+        out.controller[target], out.samples[target] = ctrl, fsample[near]
+        out.q_deg[target] = float(np.nanmedian(d[np.arange(len(q)), near]))
+        off = fv[near] - g[[f"v_true.{v}" for v in I.V]].to_numpy(np.float64)
+        out.hand_px[target] = {eye: float(np.nanmedian(np.hypot(off[:, 2 * i], off[:, 2 * i + 1])))
+                               for i, eye in enumerate(I.EYES)}
+    wanted = set(int(s) for v in out.samples.values() for s in v)
+    info = R.babble_info(R.check(mcap, topics=[R.image_topic(e) for e in R.EYES])["metadata"])
+    fps = float(info["sample_rate"] or 4.0)
+    for eye in R.EYES:
+        side = R.SIDE[eye]
+        for t_ns, img in R.iter_images(mcap, eye):
+            sample = int(np.rint(t_ns * fps / 1e9))
+            if sample in wanted:
+                _, jpg = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, int(jpeg_quality)])
+                out.images[side][sample] = jpg.tobytes()
+            if sample >= max(wanted):
+                break
+        lacking = sorted(wanted - set(out.images[side]))
+        if lacking:
+            raise DataError(mcap, f"no {eye} eye image for babbling sample {lacking[0]} ({len(lacking)} of the "
+                                  f"{len(wanted)} frames nearest the imitation runs): the frames table "
+                                  f"{frames_path} is not the tracking of this capture", column=R.image_topic(eye))
+    return out
+
+
+BACKGROUND_COLUMNS = ["sample"] + [f"q.{j}" for j in layout.JOINTS] + [f"v_true.{v}" for v in I.V]
+
+
+def background_frames(path) -> pd.DataFrame:
+    """The babbling frames table's columns the backgrounds need (a missing one is named)."""
+    from pipeline.dataset.tables import read_table
+
+    return read_table(path, BACKGROUND_COLUMNS, "frames")[0]
+
+
+def _background_runs(traj: pd.DataFrame) -> dict:
+    """(target, controller) -> the run (rows in step order) whose steps pick the backgrounds:
+    the model's run of each target, else its longest run."""
+    out = {}
+    for target, t in traj.groupby("target", sort=False):
+        by = {str(c): g.sort_values("step") for c, g in t.groupby("controller", sort=False)}
+        ctrl = BACKGROUND_RUN if BACKGROUND_RUN in by else max(by, key=lambda c: len(by[c]))
+        out[(str(target), ctrl)] = by[ctrl]
+    return out
+
+
+def background_name(backgrounds: Backgrounds | None, target: str, eye: str) -> str:
+    """What the eye view's image is, in the view's name."""
+    if backgrounds is None or target not in backgrounds.controller:
+        return "paths only, no image (blank: the imitation keeps no camera image)"
+    ctrl = backgrounds.controller[target]
+    return (f"image: the babbling frame nearest in joint angles to each step of the {I.controller_label(ctrl)} "
+            f"run (median {backgrounds.q_deg[target]:.1f} deg, hand {backgrounds.hand_px[target][eye]:.1f} px off)")
 
 
 def _target_runs(runs) -> dict:
@@ -272,8 +417,10 @@ def _replay_runs(runs, links) -> list[dict[str, tuple[np.ndarray, np.ndarray]]]:
             for r in range(len(runs))]
 
 
-def _log_run(rec, target, ctrl, g: pd.DataFrame, draw_target: bool, poses, links, geometry, notes) -> None:
-    """One controller's run on one target: its v series, its path in both eyes, the arm, the keys."""
+def _log_run(rec, target, ctrl, g: pd.DataFrame, draw_target: bool, poses, links, geometry, notes,
+             backgrounds: Backgrounds | None = None) -> None:
+    """One controller's run on one target: its v series, its path in both eyes (over the
+    babbling's nearest frames, if this run picks them), the arm, the keys."""
     steps = g["step"].to_numpy(np.int64)
     idx = {"step": steps, "time": g["time"].to_numpy(float)}
     colour = list(I.controller_colour(ctrl))
@@ -282,6 +429,9 @@ def _log_run(rec, target, ctrl, g: pd.DataFrame, draw_target: bool, poses, links
     _run_series(rec, base, g, idx, colour, label)
     for eye, xy in I.EYES.items():
         _run_eye(rec, f"imitation/{target}/{eye}", ctrl, g, xy, idx, colour, draw_target)
+        if backgrounds is not None and backgrounds.controller.get(str(target)) == str(ctrl):
+            _run_background(rec, f"imitation/{target}/{eye}/background", idx, backgrounds.samples[str(target)],
+                            backgrounds.images[eye])
     _run_arm(rec, base, idx, poses, links, geometry, colour)
     if notes is not None:
         _run_keys(rec, base, notes, target, ctrl, idx, label)
@@ -319,6 +469,18 @@ def _run_eye(rec, img: str, ctrl, g: pd.DataFrame, xy, idx: dict, colour, draw_t
         rec.log(f"{img}/{ctrl}/now", rr.Points2D(_now(exe, k), colors=[colour], radii=[3.0]))
 
 
+def _run_background(rec, entity: str, idx: dict, samples: np.ndarray, images: dict[int, bytes]) -> None:
+    """The babbling frame of each step, logged where it changes (the viewer shows the latest)."""
+    last = None
+    for k, s in enumerate(samples):
+        if s == last:
+            continue
+        last = s
+        rec.set_time("step", sequence=int(idx["step"][k]))
+        rec.set_time("time", duration=float(idx["time"][k]))
+        rec.log(entity, rr.EncodedImage(contents=images[int(s)], media_type="image/jpeg"))
+
+
 def _run_arm(rec, base: str, idx: dict, poses, links, geometry: dict, colour) -> None:
     """The hand's 3D path and a transform per link and step (its mesh below it)."""
     from pipeline.simulation.robot import HAND_LINK
@@ -347,8 +509,12 @@ def _run_keys(rec, base: str, notes: pd.DataFrame, target, ctrl, idx: dict, labe
         rec.log(f"{base}/keys", rr.TextLog(f"{label}: note {int(row['note'])} (velocity {float(row['velocity']):g})"))
 
 
-def imitation_blueprint(runs, targets, notes: pd.DataFrame | None) -> rrb.Blueprint:
-    """A tab per target: both eyes' images and the arm in 3D above, the v series (and the keys
+IMITATION_KEY = "grey: target, a colour per controller as in the eye views, thin: ground truth"
+
+
+def imitation_blueprint(runs, targets, notes: pd.DataFrame | None, backgrounds: Backgrounds | None = None) -> rrb.Blueprint:
+    """A tab per target: both eyes' images (the babbling's nearest frames behind the paths, or
+    blank, as the view's name says) and the arm in 3D above, the v series (and the keys
     played, where a run played a note) below."""
     controllers = {t: list(dict.fromkeys(str(c) for (tt, c), _ in runs if tt == t)) for t in targets}
     played = set() if notes is None else set(notes["target"].astype(str))
@@ -356,14 +522,15 @@ def imitation_blueprint(runs, targets, notes: pd.DataFrame | None) -> rrb.Bluepr
     for target in targets:
         # rerun's queries have no '*' inside a path: one rule per controller
         each = lambda tail: [f"+ $origin/{ctrl}/{tail}" for ctrl in controllers[target]]  # noqa: E731
-        series = rrb.Grid(*[rrb.TimeSeriesView(origin=f"imitation/{target}", name=f"{target}: {v} (px)",
-                                               contents=each(f"v/{v}/**")) for v in I.V], grid_columns=2)
+        series = rrb.Grid(*[series_view(f"imitation/{target}", f"{target}: {v} (px; {IMITATION_KEY})",
+                                        contents=each(f"v/{v}/**")) for v in I.V], grid_columns=2)
         below = (rrb.Horizontal(series, rrb.TextLogView(origin=f"imitation/{target}", name=f"{target}: keys played",
                                                         contents=each("keys")), column_shares=[3, 1])
                  if str(target) in played else series)  # no keys view where no run played a note
         tabs.append(rrb.Vertical(
             rrb.Horizontal(
-                *[rrb.Spatial2DView(origin=f"imitation/{target}/{eye}", name=f"{target}: {I.EYE_NAMES[eye]} eye",
+                *[rrb.Spatial2DView(origin=f"imitation/{target}/{eye}",
+                                    name=f"{target}: {I.EYE_NAMES[eye]} eye; {background_name(backgrounds, target, eye)}",
                                     visual_bounds=_image_bounds()) for eye in I.EYES],
                 rrb.Spatial3DView(origin=f"imitation/{target}", name=f"{target}: arm (replayed q)",
                                   contents=each("arm/**"))),
@@ -412,6 +579,8 @@ def write_tracking(path, mcap, frames: pd.DataFrame, samples: int, recording_id:
                                                     colors=[[214, 39, 40]], radii=[2.0], labels=["true"]))
                 if np.isfinite(tr).all() and np.isfinite(tru).all():
                     rec.log(f"{base}/error_px", rr.Scalars(float(np.hypot(*(tr - tru)))))
+                else:  # the hand lost: a hole in the line, not a line across
+                    rec.log(f"{base}/error_px", rr.Clear(recursive=False))
             if n == 0:
                 raise DataError(mcap, f"topic '{R.image_topic(eye)}' has no image", column=R.image_topic(eye))
 
@@ -419,7 +588,7 @@ def write_tracking(path, mcap, frames: pd.DataFrame, samples: int, recording_id:
         rrb.Horizontal(*[rrb.Spatial2DView(origin=f"tracking/{s}", name=f"{e} eye: tracked (green), true (red)",
                                            contents=[f"+ tracking/{s}/image", f"+ tracking/{s}/tracked", f"+ tracking/{s}/true"])
                          for e, s in sides.items()]),
-        rrb.TimeSeriesView(origin="tracking", name="tracking error (px): left eye (blue), right eye (orange)",
-                           contents=[f"+ $origin/{s}/error_px" for s in sides.values()]),
+        series_view("tracking", "tracking error (px): left eye (blue), right eye (orange)",
+                    contents=[f"+ $origin/{s}/error_px" for s in sides.values()]),
         row_shares=[3, 1]))
     return save(path, bp, fill, "tracking", recording_id)

@@ -18,6 +18,8 @@ class Contents:
     blueprints: int = 0  # blueprint stores in the file
     views: list[tuple[str, str, str]] = field(default_factory=list)  # (kind, display name, space origin)
     queries: dict[tuple[str, str, str], list[str]] = field(default_factory=dict)  # view -> its contents' rules
+    legends: dict[tuple[str, str, str], dict] = field(default_factory=dict)  # view -> PlotLegend fields set
+    clears: dict[str, list[dict[str, int]]] = field(default_factory=dict)  # entity -> times of each Clear
     application_id: str = ""
     recording_id: str = ""
 
@@ -100,14 +102,24 @@ def read(path) -> Contents:
             else:
                 rows[ent] += chunk.num_rows
                 out.timelines.setdefault(ent, set()).update(chunk.timeline_names)
+                if "Clear:is_recursive" in names:
+                    batch = chunk.to_record_batch()
+                    times = {t: batch.column(t).to_pylist() for t in chunk.timeline_names}
+                    out.clears.setdefault(ent, []).extend(
+                        {t: v[i] for t, v in times.items()} for i in range(chunk.num_rows))
         out.rows = dict(rows)
         bps = reader.blueprints()
         out.blueprints = len(bps)
         for bp in bps:
-            views, queries = {}, {}
+            views, queries, legends = {}, {}, {}
             for chunk in reader.stream(store=bp):
                 batch = chunk.to_record_batch()
                 names = batch.schema.names
+                if chunk.entity_path.endswith("/PlotLegend"):  # at <view entity>/PlotLegend
+                    for row in batch.to_pylist():
+                        legends.setdefault(chunk.entity_path.rsplit("/", 1)[0], {}).update(
+                            {k.split(":", 1)[1]: (v[0] if isinstance(v, list) and v else v)
+                             for k, v in row.items() if k.startswith("PlotLegend:")})
                 if "ViewBlueprint:space_origin" in names:
                     for row in batch.to_pylist():
                         kind, name, origin = (row.get(f"ViewBlueprint:{k}") or [""] for k in
@@ -119,6 +131,8 @@ def read(path) -> Contents:
             for ent, view in sorted(views.items(), key=lambda kv: kv[1]):
                 out.views.append(view)
                 out.queries[view] = queries.get(ent, [DEFAULT_QUERY])
+                if ent in legends:
+                    out.legends[view] = legends[ent]
         return out
     except DataError:
         raise

@@ -4,6 +4,7 @@ entity paths, row counts, timelines, values and the default blueprint."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from rerun.chunk import RrdReader
 
@@ -25,8 +26,9 @@ def scalars(path, entity) -> np.ndarray:
     out = []
     for chunk in RrdReader(path).stream():
         if chunk.entity_path.lstrip("/") == entity and not chunk.is_static:
-            col = chunk.to_record_batch().column("Scalars:scalars").to_pylist()
-            out += [v[0] for v in col]
+            batch = chunk.to_record_batch()
+            if "Scalars:scalars" in batch.schema.names:  # not the Clears that break the line
+                out += [v[0] for v in batch.column("Scalars:scalars").to_pylist()]
     return np.array(out)
 
 
@@ -113,10 +115,13 @@ def test_prediction_every_nth_start(tmp_path):
     assert rrd.read(tmp_path / "p.rrd").rows["prediction/multi_step/self/L/true"] == 3  # starts 0, 2, 4
 
 
-def record_imitation(d, traj, notes):
+def record_imitation(d, traj, notes, background=("", "")):
+    """imitation.rrd of the tables; ``background``: (capture, frames table) behind the eye
+    views, ('', '') for none."""
     out = d / "imitation.rrd"
     rc = main(["record", "imitation", "--params", "params.yaml", "--trajectories", write(d / "t.parquet", traj),
-               "--notes", write(d / "n.parquet", notes), "--out", str(out)])
+               "--notes", write(d / "n.parquet", notes), "--mcap", str(background[0]), "--frames", str(background[1]),
+               "--out", str(out)])
     assert rc == 0
     return out
 
@@ -200,6 +205,10 @@ def test_missing_column_names_it(tmp_path):
     assert main(["record", "imitation", "--params", "params.yaml", "--trajectories", path, "--notes", "",
                  "--out", str(tmp_path / "x.rrd")]) == 2
     assert not (tmp_path / "x.rrd").exists()
+    traj, _ = imitation_tables()
+    frames = write(tmp_path / "f.parquet", pd.DataFrame({"sample": [0, 1], **{f"v_true.{v}": [1.0, 2.0] for v in I.V}}))
+    with pytest.raises(DataError, match="q.shoulder_pitch"):
+        RC.background_frames(frames)
 
 
 def test_a_damaged_recording_is_a_data_error(tmp_path):
@@ -324,3 +333,83 @@ def test_query_rules_follow_rerun(queries, origin, expected):
 def test_a_star_inside_a_path_is_refused():
     with pytest.raises(ValueError, match="only as a final"):
         rrd.select(["+ imitation/piano_human/*/arm/**"], "", {"imitation/piano_human/model/arm"})
+
+
+# --- legends, breaks, the imitation's eye images ---------------------------------------
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_no_time_series_legend_covers_a_plot(recordings, kind):
+    """rerun draws a legend inside the plot: four series or more cover half of it. Every time
+    series view hides its legend, and its name gives the colours."""
+    c = rrd.read(recordings[kind])
+    views = [v for v in c.views if v[0] == "TimeSeries"]
+    assert views
+    for view in views:
+        assert c.legends.get(view) == {"visible": False}, view
+        assert "(" in view[1] and ("black" in view[1] or "grey" in view[1] or "blue" in view[1]), view
+
+
+def test_breaks_at_missing_values_and_gaps():
+    idx = {"sample": np.array([10, 11, 12, 20, 21, 22, 23]), "step": np.arange(7)}
+    values = np.array([1.0, 2.0, 3.0, 4.0, np.nan, np.nan, 5.0])
+    at = RC.breaks(idx, values, gaps="sample")
+    assert [dict((k, list(v)) for k, v in a.items()) for a in at] == [{"sample": [21], "step": [4]}, {"sample": [13]}]
+    assert RC.breaks(idx, np.ones(7)) == []  # contiguous steps, nothing missing: one line
+    assert RC.breaks({"sample": np.arange(3)}, np.array([np.nan, 1.0, 2.0])) == []  # nothing drawn before
+
+
+def test_the_one_step_series_break_between_held_out_segments(tmp_path):
+    one, multi = prediction_tables(sources=("self",), n=8, starts=2)
+    one.loc[one.index[4:], "sample"] += 700  # samples 10-13, then 714-717
+    out = tmp_path / "p.rrd"
+    RC.write_prediction(out, one, multi, "prediction-gap")
+    c = rrd.read(out)
+    for s in RC.SERIES:
+        assert c.clears[f"prediction/one_step/self/x_L/{s}"] == [{"sample": 14}]  # a hole after sample 13
+    np.testing.assert_allclose(scalars(out, "prediction/one_step/self/x_L/true"), one["true.x_L"])  # every value kept
+
+
+def background_capture(short_capture, tmp_path):
+    """The short capture and a frames table with its joint angles (the backgrounds' index)."""
+    from pipeline.perception import recording as R
+
+    sig = R.read_signals(short_capture["mcap"])
+    fps = float(R.babble_info(R.check(short_capture["mcap"])["metadata"])["sample_rate"])
+    df = {"sample": np.rint(sig.time_ns * fps / 1e9).astype(np.int64)}
+    for i, j in enumerate(layout.JOINTS):
+        df[f"q.{j}"] = sig.q_deg[:, i]
+    for eye in R.EYES:
+        x, y = I.EYES[R.SIDE[eye]]
+        df[f"v_true.{x}"], df[f"v_true.{y}"] = sig.truth[eye]["u"], sig.truth[eye]["v"]
+    return short_capture["mcap"], write(tmp_path / "frames_q.parquet", pd.DataFrame(df)), pd.DataFrame(df)
+
+
+def test_the_imitation_eyes_show_the_babbling_frame_nearest_the_model_run(short_capture, tmp_path):
+    import cv2
+
+    mcap, frames_path, frames = background_capture(short_capture, tmp_path)
+    traj, notes = imitation_tables(targets=("babbling_0", "piano_human"), steps=4)
+    q = frames[[f"q.{j}" for j in layout.JOINTS]].to_numpy(float)
+    for k in range(4):  # the model's steps sit near babbling samples 5, 5, 2, 7
+        rows = traj["controller"].eq("model") & traj["step"].eq(k + 1)
+        traj.loc[rows, [f"q.{j}" for j in layout.JOINTS]] = q[[5, 5, 2, 7][k]] + 0.3
+    out = record_imitation(tmp_path, traj, notes, (mcap, frames_path))
+    c = rrd.read(out)
+    for target in ("babbling_0", "piano_human"):
+        for eye in ("L", "R"):
+            ent = f"imitation/{target}/{eye}/background"
+            assert c.rows[ent] == 3  # samples 5, 2, 7: logged where the frame changes
+            assert "EncodedImage:blob" in c.components[ent] and c.timelines[ent] == {"step", "time"}
+            (view,) = [v for v in c.views if v[2] == f"imitation/{target}/{eye}"]
+            assert ent in c.selected(view)
+            assert "babbling frame nearest in joint angles" in view[1] and "model (MVAE loop) run" in view[1]
+            assert "median 0.6 deg" in view[1]  # |(0.3, 0.3, 0.3, 0.3)|
+    blobs = [b for chunk in RrdReader(out).stream() if chunk.entity_path.lstrip("/") == "imitation/babbling_0/L/background"
+             and "EncodedImage:blob" in chunk.to_record_batch().schema.names
+             for b in chunk.to_record_batch().column("EncodedImage:blob").to_pylist()]
+    img = cv2.imdecode(np.frombuffer(bytes(blobs[0][0]), np.uint8), cv2.IMREAD_COLOR)
+    assert img.shape == (RC.HEIGHT, RC.WIDTH, 3)
+    (tmp_path / "blank").mkdir()
+    blank = rrd.read(record_imitation(tmp_path / "blank", traj, notes))  # no capture: blank eye views, named so
+    assert not any(e.endswith("/background") for e in blank.entities)
+    assert all("blank" in name for kind, name, _ in blank.views if kind == "2D")
