@@ -5,7 +5,7 @@ and returns what a reviewer would flag, one line each:
 
 - a title (the suptitle, an axes' titles), an axis label or a legend whose window extent
   (``artist.get_window_extent(renderer)``) leaves the figure's bbox: clipped in the PNG;
-- a legend that covers more than ``max_share`` of the data points of an axes: the vertices
+- a legend that covers more than ``max_share`` (2 %) of the data points of an axes: the vertices
   of its lines and the points of its scatters, in display coordinates, that lie inside the
   axes (drawn) and inside the legend's window extent. Every axes the legend overlaps is
   checked, its own and its neighbours (a legend outside its axes can cover the next panel).
@@ -18,6 +18,11 @@ from matplotlib.collections import PathCollection
 from matplotlib.transforms import Bbox
 
 TOLERANCE_PX = 1.0  # anti-aliasing: an extent may touch the edge
+# The legends a reviewer flagged as over the data (the figures before the legends moved out,
+# on the workspace data) covered 4.5 % (babbling's q panel), 6.8-7.4 % (imitation profiles)
+# and 9.2 % (reconstruction's shoulder_pitch troughs) of their axes' points: 15 % let them all
+# pass. A legend outside the axes covers 0 %.
+MAX_SHARE = 0.02
 
 
 def _texts(fig):
@@ -73,7 +78,7 @@ def _outside(ext: Bbox, fig_box: Bbox) -> bool:
             or ext.x1 > fig_box.x1 + TOLERANCE_PX or ext.y1 > fig_box.y1 + TOLERANCE_PX)
 
 
-def problems(fig, max_share: float = 0.15) -> list[str]:
+def problems(fig, max_share: float = MAX_SHARE) -> list[str]:
     fig.draw_without_rendering()
     renderer = fig.canvas.get_renderer()
     box = fig.bbox

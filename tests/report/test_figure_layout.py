@@ -1,8 +1,9 @@
 """Every figure the report writes, checked as a reader sees it (tests/report/layout.py): no
-title, axis label or legend clipped by the figure's edge, no legend over more than 15 % of an
-axes' data points; and what each figure says about its data: the multi-step band is the
-predicted std of the table, the error panel's axis is set by the model, MIDI notes are whole
-numbers, the imitation panels are zoomed to the paths, the KL's weight is shown."""
+title, axis label or legend clipped by the figure's edge, no legend over more than 2 % of an
+axes' data points (layout.MAX_SHARE); and what each figure says about its data: the
+multi-step band is the predicted std of the table, the error panel's axis is set by the
+model, MIDI notes are whole numbers, the imitation panels are zoomed to the paths, the KL's
+weight is shown."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from tests.report import layout as L
 from tests.report.conftest import imitation_tables, prediction_tables
 from tests.report.test_page import babbling_frames
 
-MAX_SHARE = 0.15
+MAX_SHARE = L.MAX_SHARE
 
 
 @pytest.fixture(autouse=True)
@@ -52,6 +53,17 @@ def test_the_checks_pass_the_same_figure_laid_out_properly():
     FIG.legend_beside(fig.axes[0])
     fig.set_layout_engine("constrained")
     assert L.problems(fig, MAX_SHARE) == []
+
+
+def test_a_corner_legend_over_the_peaks_of_a_wave_is_caught():
+    """As the reconstruction's legend sat on the shoulder_pitch troughs (9 % of the points)."""
+    fig, ax = plt.subplots(figsize=(4, 2.5))
+    x = np.linspace(0, 40, 800)
+    for i in range(3):
+        ax.plot(x, np.sin(x / 2 + i), label=f"series {i}")
+    ax.legend(loc="lower right", fontsize=7)
+    found = L.problems(fig, MAX_SHARE)
+    assert any("covers" in p for p in found) and L.problems(fig, 0.5) == []
 
 
 def test_a_legend_outside_its_axes_over_the_next_panel_is_caught():
