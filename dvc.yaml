@@ -430,7 +430,8 @@ stages:
   record_imitation:
     cmd: >-
       python -m pipeline record imitation --params params.yaml --trajectories reports/imitation/trajectories.parquet
-      --notes reports/imitation/notes.parquet --out reports/recordings/imitation.rrd
+      --notes reports/imitation/notes.parquet --mcap data/raw/babbling.mcap --frames data/processed/frames.parquet
+      --out reports/recordings/imitation.rrd
     deps:
       - pipeline/dataset/frames.py
       - pipeline/perception/observed.py
@@ -439,6 +440,8 @@ stages:
       - pipeline/perception/stereo.py
       - pipeline/perception/scoring.py
       - reports/imitation
+      - data/raw/babbling.mcap  # the eye images behind the paths: the babbling frame nearest in joint angles
+      - data/processed/frames.parquet
       - pipeline/report/__init__.py
       - pipeline/report/config.py
       - pipeline/report/inputs.py
@@ -461,6 +464,7 @@ stages:
       - pipeline/io.py
       - pipeline/errors.py
     params:
+      - report.jpeg_quality
       - report.arm_links
       - report.meshes
     outs:
@@ -515,6 +519,7 @@ stages:
       - pipeline/params.py
       - pipeline/io.py
       - pipeline/errors.py
+      - pipeline/seeds.py
       - pipeline/paper.py
       - data/processed/test.parquet
       - data/processed/normalisation.json
