@@ -1,20 +1,26 @@
-"""Capture speed: stereo samples per second and the share of time spent rendering.
+"""Capture speed: stereo samples per second, and where the time goes.
 
     .venv/bin/python benchmarks/capture_speed.py [--samples 300]
 
 Runs the babble capture (default params otherwise) with the eyes rendered in this process
-and with the right eye in a worker process, times one TinyRenderer image of the full
-robot against one of the render model (only the links the eyes can see), and the writing of
-the frames a viewer needs per sample (/tf: every URDF link and the eyes; /joint_states).
+and with each eye in a worker process of its own, and prints per sample the main process's
+CPU time stepping the physics and writing the recording, its wall time on images (rendering
+them itself, or waiting for the workers), and per image the CPU time rendering and encoding
+it. Also times one TinyRenderer image of the full robot, of the render model (only the links
+the eyes can see) and of the render model leaving out the shapes out of the eye's view (what
+the capture draws), one PNG encoding at each compression level, and the writing of the frames
+a viewer needs per sample (/tf: every URDF link and the eyes; /joint_states).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 import pybullet as p
 
@@ -27,7 +33,17 @@ from pipeline.simulation.robot import Robot
 from pipeline.simulation.scene import View
 
 
-def time_one_image(repeats: int = 20) -> tuple[float, float]:
+def _mean_seconds(fn, repeats: int) -> float:
+    fn()  # warm-up
+    t = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return (time.perf_counter() - t) / repeats
+
+
+def time_one_image(repeats: int = 20) -> tuple[float, float, float, np.ndarray]:
+    """s per image (left eye, start pose): full robot, render model, render model with the
+    shapes out of view left out; and that image."""
     cfg = scene_config(from_dict({}))
     view = View(cfg)
     client = p.connect(p.DIRECT)
@@ -35,16 +51,23 @@ def time_one_image(repeats: int = 20) -> tuple[float, float]:
     full.reset_pose()
     p.loadURDF(_urdf_path(), basePosition=list(cfg.keyboard_position), useFixedBase=True,
                physicsClientId=client)
-    out = []
-    for c in (client, view.client):
-        cameras.render(view.eyes["left"], c)  # warm-up
-        t = time.perf_counter()
-        for _ in range(repeats):
-            cameras.render(view.eyes["left"], c)
-        out.append((time.perf_counter() - t) / repeats)
+    eye = view.eyes["left"]
+    out = [_mean_seconds(lambda: cameras.render(eye, c), repeats) for c in (client, view.client)]
+    out.append(_mean_seconds(lambda: view.out_of_view.render(eye), repeats))
+    rgb, _ = view.out_of_view.render(eye)
     p.disconnect(client)
     view.close()
-    return out[0], out[1]
+    return out[0], out[1], out[2], rgb
+
+
+def time_png_levels(rgb: np.ndarray, repeats: int = 50) -> list[tuple[int, float, int]]:
+    """(level, s, bytes) of one PNG encoding at each cv2 compression level 0-4 (the capture's: 3)."""
+    bgr = np.ascontiguousarray(rgb[:, :, ::-1])
+    out = []
+    for level in range(5):
+        fn = lambda: cv2.imencode(".png", bgr, [cv2.IMWRITE_PNG_COMPRESSION, level])
+        out.append((level, _mean_seconds(fn, repeats), len(fn()[1])))
+    return out
 
 
 def time_viewer_frames(repeats: int = 500) -> tuple[float, float, int, int]:
@@ -72,23 +95,30 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=300)
     args = ap.parse_args()
 
-    full, subset = time_one_image()
-    print(f"one 320x240 TinyRenderer image: full robot {full * 1e3:.1f} ms, "
-          f"render model {subset * 1e3:.1f} ms")
+    full, subset, culled, rgb = time_one_image()
+    print(f"one 320x240 TinyRenderer image: full robot {full * 1e3:.1f} ms, render model {subset * 1e3:.1f} ms, "
+          f"render model without the shapes out of view {culled * 1e3:.1f} ms (left eye, start pose)")
+    print("one PNG encoding: " + ", ".join(f"level {lv} {t * 1e3:.2f} ms {n / 1e3:.1f} kB"
+                                           for lv, t, n in time_png_levels(rgb)) + " (the capture's: 3)")
     tf, js, n_tf, n_js = time_viewer_frames()
     print(f"per sample, writing /tf (the URDF's {n_tf} joints, root and eyes): {tf * 1e3:.2f} ms; "
           f"/joint_states ({n_js} joints): {js * 1e3:.2f} ms")
     with tempfile.TemporaryDirectory() as tmp:
         for parallel in (False, True):
             cfg = from_dict({"samples": args.samples, "parallel_render": parallel})
+            load_before = os.getloadavg()[0]
             stats = capture_to(cfg, Path(tmp) / "bench.mcap")
             size = (Path(tmp) / "bench.mcap").stat().st_size
-            print(f"{'right eye in a worker' if parallel else 'both eyes in-process':22s}: "
-                  f"{stats.samples / stats.seconds:5.1f} stereo samples/s "
-                  f"({stats.samples} samples in {stats.seconds:.1f} s, start-up included); "
-                  f"rendering {100 * stats.render_seconds / stats.seconds:4.1f}% of the time; "
-                  f"{size / stats.samples / 1e3:.1f} kB/sample")
-    print(f"cores: {len(__import__('os').sched_getaffinity(0))}, load average {np.round(__import__('os').getloadavg(), 2).tolist()}")
+            n = stats.samples
+            print(f"{'each eye in a worker' if parallel else 'both eyes in-process':21s}: "
+                  f"{n / stats.seconds:5.1f} stereo samples/s ({n} samples in {stats.seconds:.1f} s, start-up "
+                  f"included; {size / n / 1e3:.1f} kB/sample; 1-min load {load_before:.2f} before, "
+                  f"{os.getloadavg()[0]:.2f} after)")
+            print(f"{'':23s}per sample: main process physics {stats.physics_seconds / n * 1e3:.1f} ms, writing "
+                  f"{stats.write_seconds / n * 1e3:.1f} ms, on images {stats.image_seconds / n * 1e3:.1f} ms "
+                  f"({'rendering' if not parallel else 'waiting'}); per image: rendering "
+                  f"{stats.render_seconds / n / 2 * 1e3:.1f} ms, encoding {stats.encode_seconds / n / 2 * 1e3:.1f} ms")
+    print(f"cores: {len(os.sched_getaffinity(0))}, load average {np.round(os.getloadavg(), 2).tolist()}")
 
 
 if __name__ == "__main__":

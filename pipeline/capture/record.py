@@ -3,7 +3,9 @@
 Timing: sample k is taken at t_k = k / sample_rate (simulated). At t_k the joints, skin and
 keys are read, the eyes render, and the command for t_k is computed and sent; then the
 physics runs to t_{k+1}, with the command updated at control_rate and MIDI events detected
-at every physics step (their log time is the step's time).
+at every physics step (their log time is the step's time). With the render workers
+(``parallel_render``), sample k is written once the physics has reached t_{k+2}, in the same
+order as without them: the same bytes.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import json
 import logging
 import platform
 import time
+from collections import deque
 from dataclasses import dataclass
 from importlib import metadata as importlib_metadata
 
@@ -60,8 +63,16 @@ class CaptureStats:
     sound: int = 0
     clipped: int = 0
     note_ons: int = 0
-    seconds: float = 0.0
-    render_seconds: float = 0.0  # s the main process spent rendering or waiting for images
+    seconds: float = 0.0  # wall time, start-up included
+    # where the time went: CPU s of the main process stepping the physics (reading the sensors
+    # included) and writing the recording; wall s it spent on images (rendering them itself,
+    # or waiting for the workers'); CPU s rendering and encoding the images, both eyes, in
+    # whichever process did it
+    physics_seconds: float = 0.0
+    write_seconds: float = 0.0
+    image_seconds: float = 0.0
+    render_seconds: float = 0.0
+    encode_seconds: float = 0.0
 
     def count(self, shot: dict, skin: dict, sounding: list, cmd: dict, midi: list) -> None:
         """One sample recorded."""
@@ -279,12 +290,34 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
         rec = mcap_io.Recording(stream)
         frames = Frames(renderer.eyes)
         _write_static(rec, cfg, renderer.eyes, frames)
+        pending = deque()  # samples whose images are being rendered: (k, t_ns, state, midi)
+
+        def write_next() -> None:
+            k, t_ns, state, midi = pending.popleft()
+            t0 = time.perf_counter()
+            shot = renderer.result()
+            t1 = time.perf_counter()
+            stats.image_seconds += t1 - t0
+            c0 = time.process_time()
+            _write_sample(rec, cfg, renderer.eyes, frames, t_ns, state, shot)
+            write_midi(rec, midi, cfg.physics_rate)
+            stats.write_seconds += time.process_time() - c0
+            stats.render_seconds += shot["seconds"]["render"]
+            stats.encode_seconds += shot["seconds"]["encode"]
+            q, v, joints, measured, cmd, skin, keys, sounding = state
+            stats.count(shot, skin, sounding, cmd, midi)
+            if progress is not None:
+                progress(1)
+            if on_sample is not None:
+                on_sample(k)
+
         for k in range(cfg.samples):
             t_ns = ns(scene.time)
             joints, keys = scene.view_state()
             t0 = time.perf_counter()
-            renderer.submit(joints, keys)  # a worker renders while we step the physics below
-            stats.render_seconds += time.perf_counter() - t0
+            renderer.submit(joints, keys)  # the workers render while we step the physics below
+            stats.image_seconds += time.perf_counter() - t0
+            c0 = time.process_time()
             q, v = scene.arm_state()
             # the arm's and the wrist's states, for /joint_states (MEASURED_JOINTS order)
             measured = p.getJointStates(scene.robot.id, scene.mirrored, physicsClientId=scene.physics)
@@ -297,16 +330,12 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
                 midi = step_sample(cfg.controls_per_sample, cfg.steps_per_control,
                                    lambda c: commands.send(c, q), scene.step)
             cmd = commands.recorded()
-            t0 = time.perf_counter()
-            shot = renderer.result()
-            stats.render_seconds += time.perf_counter() - t0
-            _write_sample(rec, cfg, renderer.eyes, frames, t_ns, (q, v, joints, measured, cmd, skin, keys, sounding), shot)
-            write_midi(rec, midi, cfg.physics_rate)
-            stats.count(shot, skin, sounding, cmd, midi)
-            if progress is not None:
-                progress(1)
-            if on_sample is not None:
-                on_sample(k)
+            stats.physics_seconds += time.process_time() - c0
+            pending.append((k, t_ns, (q, v, joints, measured, cmd, skin, keys, sounding), midi))
+            while len(pending) > renderer.ahead:
+                write_next()
+        while pending:
+            write_next()
         rec.finish()
     finally:
         renderer.close()

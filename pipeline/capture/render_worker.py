@@ -1,8 +1,10 @@
-"""Stereo snapshots from a View, in this process or in a second one.
+"""Stereo snapshots from a View, in this process or in two others.
 
-With two cores, the eyes render (and their images are encoded) in a worker process while the
-main process steps the physics to the next sample. A snapshot depends only on the state it
-is given, so the worker changes the speed and never the bytes.
+With two cores, each eye renders (and its image is encoded) in a worker process of its own
+while the main process steps the physics to the next samples and writes the recording: the
+main process's share (physics and writing) is about a third of the work, so three processes
+keep both cores busy. A snapshot depends only on the state it is given, so the workers change
+the speed and never the bytes.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from multiprocessing.connection import Connection
 
 import cv2
@@ -47,109 +50,148 @@ class _Duplex:
         self.tx.close()
 
 
-def snapshot(view: View, joints, keys, fmt: str, quality: int, eyes=EYES) -> dict:
+def snapshot(view: View, joints, keys, fmt: str, quality: int, eyes=EYES, ground_truth: bool = True) -> dict:
+    """The images of ``eyes`` (encoded), their hand pixels and, if asked, the ground truth;
+    ``seconds``: the CPU time spent rendering and encoding them (summed over the eyes)."""
     view.set_state(joints, keys)
-    out = {"ground_truth": view.ground_truth()}
+    out = {"ground_truth": view.ground_truth()} if ground_truth else {}
+    render = encoding = 0.0
     for eye in eyes:
+        t0 = time.process_time()
         rgb, hand_px, visible = view.look(eye)
+        t1 = time.process_time()
         out[eye] = {"data": encode(rgb, fmt, quality), "hand_pixels": hand_px, "visible": visible}
+        render += t1 - t0
+        encoding += time.process_time() - t1
+    out["seconds"] = {"render": render, "encode": encoding}
+    return out
+
+
+def _merge(shots) -> dict:
+    out = {}
+    for shot in shots:
+        for k, v in shot.items():
+            if k != "seconds":
+                out[k] = v
+    out["seconds"] = {k: sum(s["seconds"][k] for s in shots) for k in ("render", "encode")}
     return out
 
 
 class InlineRenderer:
     """Renders when asked, in this process."""
 
+    ahead = 0  # snapshots submitted before the first result is asked for
+
     def __init__(self, config: SceneConfig, fmt: str, quality: int):
         self.view = View(config)
         self.fmt, self.quality = fmt, quality
-        self._pending = None
+        self._pending = []
 
     @property
     def eyes(self):
         return self.view.eyes
 
     def submit(self, joints, keys) -> None:
-        self._pending = snapshot(self.view, joints, keys, self.fmt, self.quality)
+        self._pending.append(snapshot(self.view, joints, keys, self.fmt, self.quality))
 
     def result(self) -> dict:
-        out, self._pending = self._pending, None
-        return out
+        return self._pending.pop(0)
 
     def close(self) -> None:
         self.view.close()
 
 
 def _serve(conn) -> None:
-    config, fmt, quality = conn.recv()
+    config, fmt, quality, eyes, ground_truth = conn.recv()
     view = View(config)
     conn.send(view.eyes)
     while True:
         job = conn.recv()
         if job is None:
             break
-        conn.send(snapshot(view, job[0], job[1], fmt, quality, eyes=("right",)))
+        conn.send(snapshot(view, job[0], job[1], fmt, quality, eyes=eyes, ground_truth=ground_truth))
     view.close()
     conn.close()
 
 
-class ParallelRenderer:
-    """The right eye renders in a worker process while this one renders the left eye, then
-    steps the physics; one snapshot in flight at a time.
+class _Worker:
+    """One render worker: a fresh interpreter (``python -m pipeline.capture.render_worker``),
+    not a fork: a forked PyBullet client would share the parent's state, and
+    multiprocessing's spawn would re-run the caller's main script."""
 
-    The worker is a fresh interpreter (``python -m pipeline.capture.render_worker``), not a
-    fork: a forked PyBullet client would share the parent's state, and multiprocessing's
-    spawn would re-run the caller's main script.
-    """
-
-    def __init__(self, config: SceneConfig, fmt: str, quality: int):
+    def __init__(self, setup):
         to_child_r, to_child_w = os.pipe()
         from_child_r, from_child_w = os.pipe()
-        self._proc = subprocess.Popen(
+        self.proc = subprocess.Popen(
             [sys.executable, "-m", "pipeline.capture.render_worker", str(to_child_r), str(from_child_w), str(os.getpid())],
             pass_fds=(to_child_r, from_child_w), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
         os.close(to_child_r)
         os.close(from_child_w)
-        self._send = Connection(to_child_w, readable=False)
-        self._recv_conn = Connection(from_child_r, writable=False)
-        self._send.send((config, fmt, quality))
-        self.view = View(config)
-        self.fmt, self.quality = fmt, quality
-        self.eyes = self.view.eyes
-        remote = self._recv()
-        if any(not np.allclose(remote[n].position, self.eyes[n].position) for n in EYES):
-            raise RuntimeError("render worker's eyes differ from this process's")
-        self._local = None
+        self.tx = Connection(to_child_w, readable=False)
+        self.rx = Connection(from_child_r, writable=False)
+        self.tx.send(setup)
 
-    def _recv(self):
-        if not self._recv_conn.poll(120):
+    def recv(self):
+        if not self.rx.poll(120):
             raise RuntimeError("render worker did not answer")
         try:
-            return self._recv_conn.recv()
+            return self.rx.recv()
         except EOFError:
-            raise RuntimeError(f"render worker exited (code {self._proc.poll()})") from None
+            raise RuntimeError(f"render worker exited (code {self.proc.poll()})") from None
 
-    def submit(self, joints, keys) -> None:
-        self._send.send((list(joints), list(keys)))
-        self._local = snapshot(self.view, joints, keys, self.fmt, self.quality, eyes=("left",))
-
-    def result(self) -> dict:
-        out, self._local = self._local, None
-        out["right"] = self._recv()["right"]
-        return out
+    def send(self, obj) -> None:
+        try:
+            self.tx.send(obj)
+        except (BrokenPipeError, OSError):
+            raise RuntimeError(f"render worker exited (code {self.proc.poll()})") from None
 
     def close(self) -> None:
         try:
-            self._send.send(None)
+            self.tx.send(None)
         except (BrokenPipeError, OSError):
             pass
+        self.tx.close()
+        self.rx.close()  # results not read (a capture stopped early): the worker's send fails, and it exits
         try:
-            self._proc.wait(timeout=10)
+            self.proc.wait(timeout=10)
         except subprocess.TimeoutExpired:
-            self._proc.terminate()
-            self._proc.wait()
-        self._send.close()
-        self._recv_conn.close()
-        self.view.close()
+            self.proc.terminate()
+            self.proc.wait()
+
+
+class ParallelRenderer:
+    """Each eye renders in a worker process of its own (the left one's also computes the
+    ground truth), up to ``ahead + 1`` snapshots in flight: the main process submits a
+    sample's state, steps the physics to the next one, submits it, and only then takes the
+    first sample's images."""
+
+    ahead = 1
+
+    def __init__(self, config: SceneConfig, fmt: str, quality: int):
+        self._workers = []
+        try:
+            for eyes, ground_truth in ((("left",), True), (("right",), False)):
+                self._workers.append(_Worker((config, fmt, quality, eyes, ground_truth)))
+            seen = [w.recv() for w in self._workers]
+        except BaseException:
+            self.close()
+            raise
+        self.eyes = seen[0]
+        if any(not np.allclose(seen[1][n].position, self.eyes[n].position) for n in EYES):
+            self.close()
+            raise RuntimeError("the render workers' eyes differ")
+
+    def submit(self, joints, keys) -> None:
+        job = (list(joints), list(keys))
+        for w in self._workers:
+            w.send(job)
+
+    def result(self) -> dict:
+        return _merge([w.recv() for w in self._workers])
+
+    def close(self) -> None:
+        for w in self._workers:
+            w.close()
 
 
 def make_renderer(config: SceneConfig, fmt: str, quality: int, parallel: bool):

@@ -231,13 +231,24 @@ def link_mesh(link_name: str) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"{link_name}: visual origin has a rotation, not handled")
     mesh = visual.find("geometry/mesh")
     scale = np.array([float(v) for v in mesh.get("scale", "1 1 1").split()])
-    raw = Path(mesh.get("filename")).read_bytes()
+    verts, tris = read_stl(mesh.get("filename"))
+    return verts * scale + xyz, tris
+
+
+def read_stl(path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V x 3, the file's units) and triangles (T x 3) of a binary STL file; ValueError
+    if it is not one (an ASCII STL, or a size that does not match its triangle count)."""
+    raw = Path(path).read_bytes()
+    if len(raw) < 84:
+        raise ValueError(f"{path}: not a binary STL file ({len(raw)} bytes)")
     n = int(np.frombuffer(raw, dtype="<u4", count=1, offset=80)[0])
+    if len(raw) < 84 + 50 * n:
+        raise ValueError(f"{path}: not a binary STL file ({len(raw)} bytes for {n} triangles)")
     rec = np.frombuffer(raw, dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]),
                         count=n, offset=84)
     corners = rec["v"].reshape(-1, 3).astype(np.float64)
     verts, tris = np.unique(corners, axis=0, return_inverse=True)
-    return verts * scale + xyz, tris.reshape(-1, 3)
+    return verts, tris.reshape(-1, 3)
 
 
 def urdf_arm_limits_deg() -> dict[str, tuple[float, float]]:

@@ -3,7 +3,10 @@
 Scene holds the full robot (collisions, dynamics), the keyboard and the skin. View holds only
 what the eyes can see (RENDERED_LINKS and the keyboard) and mirrors the arm's and keys'
 positions before each pair of images: TinyRenderer's cost is in the triangles it draws, and
-the legs, waist and head shell are most of them.
+the legs, waist and head shell are most of them. Of what is left, the upper arm's mesh has
+most of the triangles (11 466 of 14 000) and is out of an eye's view in most images: each
+image leaves out the mesh shapes wholly outside that eye's view (``OutOfView``), which draw
+no pixel, so the image is the same and costs a third less.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import pybullet as p
 from pipeline.layout import JOINTS
 from pipeline.simulation import cameras
 from pipeline.simulation.piano import Piano
-from pipeline.simulation.robot import POSE_DEG, WRIST_JOINTS, Robot
+from pipeline.simulation.robot import POSE_DEG, WRIST_JOINTS, Robot, read_stl
 from pipeline.simulation.touch import Skin, hand_centre
 
 ARM_TORQUE = 15.0  # N m, the arm's velocity controllers' limit: the keyboard can stop the arm
@@ -41,6 +44,87 @@ class SceneConfig:
     touch_threshold: float = 0.01
 
 
+# A shape is left out of an eye's image only when every corner of its convex hull projects at
+# least this far outside the image on one side (and in front of the eye's near plane): the
+# renderer's single-precision arithmetic moves a vertex by far less than a pixel.
+OUT_OF_VIEW_MARGIN_PX = 4.0
+
+
+def _matrix(quat) -> np.ndarray:
+    return np.array(p.getMatrixFromQuaternion(quat)).reshape(3, 3)
+
+
+class OutOfView:
+    """The robot's mesh shapes in one render client, to leave out of an eye's image those that
+    cannot draw a pixel in it.
+
+    Each shape is kept as the corners of its mesh's convex hull in its link's frame (PyBullet's
+    visual frame is relative to the URDF link frame, which ``getLinkState`` gives as its 5th and
+    6th values). A shape is out of an eye's view when all the corners are in front of the eye's
+    near plane and beyond one border of the image by OUT_OF_VIEW_MARGIN_PX: then every one of
+    its triangles projects outside the image and draws nothing. Such a shape is made
+    transparent (alpha 0: TinyRenderer skips it) for that image and given its colour back
+    after it, so the client's state between images is unchanged.
+    """
+
+    def __init__(self, body: int, client: int):
+        from scipy.spatial import ConvexHull
+
+        self.body, self.client = body, client
+        self.shapes = []  # (link, shape index within the link, rgba, hull corners in the link frame)
+        index: dict[int, int] = {}
+        for s in p.getVisualShapeData(body, physicsClientId=client):
+            link = s[1]
+            i = index[link] = index.get(link, -1) + 1
+            name = s[4].decode()
+            if s[2] != p.GEOM_MESH or not name.lower().endswith(".stl"):
+                continue  # drawn always
+            try:
+                verts, _ = read_stl(name)
+            except ValueError:
+                continue
+            verts = np.asarray(s[5]) + (verts * np.asarray(s[3])) @ _matrix(s[6]).T
+            self.shapes.append((link, i, list(s[7]), verts[ConvexHull(verts).vertices]))
+        self.links = sorted({sh[0] for sh in self.shapes})
+
+    def hidden(self, eye: cameras.Eye) -> list[int]:
+        """Indices (into ``shapes``) of the shapes wholly out of ``eye``'s view."""
+        states = p.getLinkStates(self.body, self.links, computeForwardKinematics=True,
+                                 physicsClientId=self.client)
+        pose = {l: (np.asarray(st[4]), _matrix(st[5])) for l, st in zip(self.links, states)}
+        m = OUT_OF_VIEW_MARGIN_PX
+        out = []
+        for n, (link, _, _, corners) in enumerate(self.shapes):
+            pos, rot = pose[link]
+            c = (pos + corners @ rot.T - eye.position) @ eye.rotation  # optical frame
+            z = c[:, 2]
+            if z.min() <= eye.near:
+                continue
+            u = cameras.CX + cameras.FX * c[:, 0] / z
+            v = cameras.CY + cameras.FY * c[:, 1] / z
+            if (u.max() < -m or u.min() > cameras.WIDTH + m or v.max() < -m
+                    or v.min() > cameras.HEIGHT + m):
+                out.append(n)
+        return out
+
+    def _colour(self, n: int, alpha: float | None = None) -> None:
+        link, i, rgba, _ = self.shapes[n]
+        p.changeVisualShape(self.body, link, shapeIndex=i,
+                            rgbaColor=rgba if alpha is None else [*rgba[:3], alpha],
+                            physicsClientId=self.client)
+
+    def render(self, eye: cameras.Eye):
+        """``cameras.render(eye, client)``, the shapes out of its view left out."""
+        hidden = self.hidden(eye)
+        for n in hidden:
+            self._colour(n, 0.0)
+        try:
+            return cameras.render(eye, self.client)
+        finally:
+            for n in hidden:
+                self._colour(n)
+
+
 class View:
     """The render client: what the eyes can see, posed from the physics client's state.
 
@@ -59,6 +143,7 @@ class View:
         self.eyes = cameras.eyes_from_head(head_pos, head_rot, config.eye_tilt, config.eye_version,
                                            config.near_plane, config.far_plane)
         self.hand_point = hand_centre()
+        self.out_of_view = OutOfView(self.robot.id, self.client)
 
     def set_state(self, joints, keys) -> None:
         """Mirror the arm and wrist joints (rad, in ``mirrored`` order) and the keys (m)."""
@@ -75,7 +160,7 @@ class View:
         """One eye's image (H x W x 3 RGB), the number of hand pixels in it, and the centroid
         (u, v) of those pixels (NaN when none): where the hand is *as seen*, with the parts
         hidden by the forearm or cut by the image border left out."""
-        rgb, seg = cameras.render(self.eyes[name], self.client)
+        rgb, seg = self.out_of_view.render(self.eyes[name])
         hand_px, visible = cameras.seen_link(seg, self.robot.id, self.robot.hand)
         return rgb, hand_px, visible
 

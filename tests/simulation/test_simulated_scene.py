@@ -86,6 +86,33 @@ def test_render_model_draws_the_same_image_as_the_full_robot(view):
         p.disconnect(client)
 
 
+def test_shapes_out_of_an_eyes_view_are_left_out_and_the_image_is_the_same(view):
+    """View.look leaves out the mesh shapes wholly outside an eye's view (OutOfView): the same
+    image and segmentation as drawing every shape, in poses where some are left out and the
+    others drawn, and the client's colours given back after each image."""
+    cull = view.out_of_view
+    assert len(cull.shapes) == 6  # the render model's mesh shapes: two on r_shoulder_3
+    left_out, drawn_and_seen = set(), set()
+    for q in ([-35, 35, 0, 50], [-45, 45, -10, 40], [-45, 25, 10, 60], [-25, 25, -10, 40],
+              [-45, 45, 10, 60], [-25, 45, 10, 40]):
+        view.set_state([np.radians(v) for v in q] + [0, 0, 0], [0.0] * piano.NUM_KEYS)
+        for eye in cameras.EYES:
+            hidden = cull.hidden(view.eyes[eye])
+            rgb, seg = cull.render(view.eyes[eye])
+            full_rgb, full_seg = cameras.render(view.eyes[eye], view.client)  # every shape drawn
+            assert np.array_equal(rgb, full_rgb) and np.array_equal(seg, full_seg), (q, eye)
+            for n, (link, *_rest) in enumerate(cull.shapes):
+                if n in hidden:
+                    left_out.add(n)
+                elif cameras.link_mask(full_seg, view.robot.id, link).any():
+                    drawn_and_seen.add(n)
+            shapes = {l for n, (l, *_r) in enumerate(cull.shapes) if n not in hidden}
+            assert all(not cameras.link_mask(full_seg, view.robot.id, l).any()
+                       for l, *_r in cull.shapes if l not in shapes)  # a link left out shows nowhere
+    big = {n for n, (link, i, *_r) in enumerate(cull.shapes) if link == view.robot.link["r_shoulder_3"]}
+    assert big <= left_out and big & drawn_and_seen  # the upper arm's meshes: out of view, and in view
+
+
 def test_eyes_are_on_the_head_68mm_apart_and_look_down(view):
     left, right = view.eyes["left"], view.eyes["right"]
     assert np.isclose(np.linalg.norm(left.position - right.position), 0.068)
