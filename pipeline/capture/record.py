@@ -64,10 +64,10 @@ class CaptureStats:
     clipped: int = 0
     note_ons: int = 0
     seconds: float = 0.0  # wall time, start-up included
-    # where the time went: CPU s of the main process stepping the physics (reading the sensors
-    # included) and writing the recording; wall s it spent on images (rendering them itself,
-    # or waiting for the workers'); CPU s rendering and encoding the images, both eyes, in
-    # whichever process did it
+    # where the time went (wall s; time.process_time costs up to 0.1 ms a call here): the main
+    # process stepping the physics (reading the sensors included), writing the recording, and
+    # on images (rendering them itself, or waiting for the workers'); rendering and encoding
+    # the images, both eyes, in whichever process did it
     physics_seconds: float = 0.0
     write_seconds: float = 0.0
     image_seconds: float = 0.0
@@ -114,7 +114,7 @@ class Frames:
     def write(self, rec: mcap_io.Recording, t_ns: int, moving_rad) -> None:
         """``moving_rad``: the arm's and the wrist's angles (MEASURED_JOINTS order)."""
         tfs = [(WORLD, ROOT_LINK, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]
-        tfs += [(parent, child, pos, quat_from_matrix(rot)) for parent, child, rot, pos in self.tree.local(moving_rad)]
+        tfs += self.tree.local_quaternions(moving_rad)
         rec.proto("/tf", mcap_io.frame_transforms(t_ns, tfs + self.eyes), t_ns)
 
     def write_model(self, rec: mcap_io.Recording) -> None:
@@ -298,10 +298,10 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
             shot = renderer.result()
             t1 = time.perf_counter()
             stats.image_seconds += t1 - t0
-            c0 = time.process_time()
+            c0 = time.perf_counter()
             _write_sample(rec, cfg, renderer.eyes, frames, t_ns, state, shot)
             write_midi(rec, midi, cfg.physics_rate)
-            stats.write_seconds += time.process_time() - c0
+            stats.write_seconds += time.perf_counter() - c0
             stats.render_seconds += shot["seconds"]["render"]
             stats.encode_seconds += shot["seconds"]["encode"]
             q, v, joints, measured, cmd, skin, keys, sounding = state
@@ -317,7 +317,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
             t0 = time.perf_counter()
             renderer.submit(joints, keys)  # the workers render while we step the physics below
             stats.image_seconds += time.perf_counter() - t0
-            c0 = time.process_time()
+            c0 = time.perf_counter()
             q, v = scene.arm_state()
             # the arm's and the wrist's states, for /joint_states (MEASURED_JOINTS order)
             measured = p.getJointStates(scene.robot.id, scene.mirrored, physicsClientId=scene.physics)
@@ -330,7 +330,7 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
                 midi = step_sample(cfg.controls_per_sample, cfg.steps_per_control,
                                    lambda c: commands.send(c, q), scene.step)
             cmd = commands.recorded()
-            stats.physics_seconds += time.process_time() - c0
+            stats.physics_seconds += time.perf_counter() - c0
             pending.append((k, t_ns, (q, v, joints, measured, cmd, skin, keys, sounding), midi))
             while len(pending) > renderer.ahead:
                 write_next()

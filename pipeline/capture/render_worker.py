@@ -22,8 +22,19 @@ from pipeline.simulation.cameras import EYES
 from pipeline.simulation.scene import SceneConfig, View
 
 
+def _bgr(rgb: np.ndarray) -> np.ndarray:
+    """OpenCV's BGR copy of an RGB image. The renderer's (cameras.render) is a view of its RGBA
+    buffer: converting from that buffer takes one pass, against a strided copy (30x slower)."""
+    base = rgb.base
+    if (isinstance(base, np.ndarray) and base.dtype == np.uint8 and base.ndim == 3 and base.shape[2] == 4
+            and base.shape[:2] == rgb.shape[:2] and base.flags.c_contiguous and rgb.shape[2] == 3
+            and rgb.__array_interface__["data"][0] == base.__array_interface__["data"][0]):
+        return cv2.cvtColor(base, cv2.COLOR_RGBA2BGR)
+    return np.ascontiguousarray(rgb[:, :, ::-1])
+
+
 def encode(rgb: np.ndarray, fmt: str, quality: int) -> bytes:
-    bgr = np.ascontiguousarray(rgb[:, :, ::-1])
+    bgr = _bgr(rgb)
     if fmt == "png":
         ok, buf = cv2.imencode(".png", bgr, [cv2.IMWRITE_PNG_COMPRESSION, 3])
     else:
@@ -52,17 +63,17 @@ class _Duplex:
 
 def snapshot(view: View, joints, keys, fmt: str, quality: int, eyes=EYES, ground_truth: bool = True) -> dict:
     """The images of ``eyes`` (encoded), their hand pixels and, if asked, the ground truth;
-    ``seconds``: the CPU time spent rendering and encoding them (summed over the eyes)."""
+    ``seconds``: the time spent rendering and encoding them (summed over the eyes)."""
     view.set_state(joints, keys)
     out = {"ground_truth": view.ground_truth()} if ground_truth else {}
     render = encoding = 0.0
     for eye in eyes:
-        t0 = time.process_time()
+        t0 = time.perf_counter()
         rgb, hand_px, visible = view.look(eye)
-        t1 = time.process_time()
+        t1 = time.perf_counter()
         out[eye] = {"data": encode(rgb, fmt, quality), "hand_pixels": hand_px, "visible": visible}
         render += t1 - t0
-        encoding += time.process_time() - t1
+        encoding += time.perf_counter() - t1
     out["seconds"] = {"render": render, "encode": encoding}
     return out
 

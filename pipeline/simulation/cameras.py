@@ -85,7 +85,10 @@ def render(eye: Eye, client: int, segmentation: bool = True):
 
 
 def link_mask(seg: np.ndarray, body: int, link: int) -> np.ndarray:
-    """Pixels of one link in a segmentation mask from ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX."""
+    """Pixels of one link in a segmentation mask from ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX
+    (a pixel's value: body + ((link + 1) << 24); -1 where nothing is drawn)."""
+    if 0 <= body < (1 << 24) and -1 <= link < 127:
+        return seg == body + ((link + 1) << 24)
     valid = seg >= 0
     return valid & ((seg & ((1 << 24) - 1)) == body) & (((seg >> 24) - 1) == link)
 
@@ -99,11 +102,16 @@ def seen_link(seg: np.ndarray, body: int, link: int) -> tuple[int, tuple[float, 
     """How many pixels of one link an image shows, and their centroid (u, v) in pixel centres,
     the exact projection's convention (0 = the left / top edge); NaN when none."""
     mask = link_mask(seg, body, link)
-    n = int(mask.sum())
+    per_col = np.count_nonzero(mask, axis=0)
+    n = int(per_col.sum())
     if not n:
         return 0, (float("nan"), float("nan"))
-    rows, cols = np.nonzero(mask)
-    return n, (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
+    per_row = np.count_nonzero(mask, axis=1)
+    # the sums of the pixels' column and row indices are exact integers: their means are those
+    # of np.nonzero's indices, to the last bit
+    u = int(per_col @ np.arange(mask.shape[1])) / n
+    v = int(per_row @ np.arange(mask.shape[0])) / n
+    return n, (float(u + 0.5), float(v + 0.5))
 
 
 def calibration(eye_name: str) -> dict:

@@ -105,6 +105,7 @@ class LinkTree:
         self._pose_rad = {n: math.radians(POSE_DEG.get(n, 0.0)) for n in self.revolute}
         self._static = {j.name: self._local(j, self._pose_rad.get(j.name, 0.0)) for j in order
                         if j.name not in self.moving}
+        self._static_quat = {n: quat_from_matrix(rot) for n, (rot, _) in self._static.items()}
 
     @staticmethod
     def _local(j: Joint, angle: float) -> tuple[np.ndarray, np.ndarray]:
@@ -125,6 +126,19 @@ class LinkTree:
         for j in self.joints:
             rot, pos = self._static[j.name] if j.name in self._static else self._local(j, values[j.name])
             out.append((j.parent, j.child, rot, pos))
+        return out
+
+    def local_quaternions(self, moving_rad) -> list[tuple[str, str, np.ndarray, tuple[float, float, float, float]]]:
+        """(parent, child, translation, rotation as quat_from_matrix's quaternion) of every joint
+        of the tree, as ``local``; the joints that do not move are computed once."""
+        values = dict(zip(self.moving, (float(v) for v in moving_rad)))
+        out = []
+        for j in self.joints:
+            if j.name in self._static:
+                out.append((j.parent, j.child, self._static[j.name][1], self._static_quat[j.name]))
+            else:
+                rot, pos = self._local(j, values[j.name])
+                out.append((j.parent, j.child, pos, quat_from_matrix(rot)))
         return out
 
     def world_poses(self, moving_rad) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -1,7 +1,9 @@
 """The babble and summary stages through the CLI, and what an interrupted capture leaves."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -11,7 +13,23 @@ from pipeline.capture.mcap_summary import summarize
 from pipeline.cli import main
 
 
-def test_interrupted_capture_leaves_no_file(tmp_path):
+def _render_workers() -> list[int]:
+    """pids of this process's children that are render workers."""
+    pids = []
+    for task in Path(f"/proc/{os.getpid()}/task").iterdir():
+        pids += [int(c) for c in (task / "children").read_text().split()]
+    out = []
+    for pid in pids:
+        try:
+            if b"pipeline.capture.render_worker" in Path(f"/proc/{pid}/cmdline").read_bytes():
+                out.append(pid)
+        except FileNotFoundError:
+            pass
+    return out
+
+
+@pytest.mark.parametrize("parallel", [False, True])
+def test_interrupted_capture_leaves_no_file_and_no_process(tmp_path, parallel):
     out = tmp_path / "raw" / "babbling.mcap"
 
     def stop(k):
@@ -19,9 +37,11 @@ def test_interrupted_capture_leaves_no_file(tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        capture_to(from_dict({"samples": 20}), out, on_sample=stop)
+        capture_to(from_dict({"samples": 20, "parallel_render": parallel}), out, on_sample=stop)
     assert not out.exists()
     assert list(out.parent.iterdir()) == []  # the temporary file is gone too
+    if sys.platform.startswith("linux"):
+        assert _render_workers() == []
 
 
 def test_babble_stage_rejects_bad_params_without_a_traceback(tmp_path):

@@ -138,14 +138,26 @@ def test_same_seed_gives_the_same_bytes(short_capture, tmp_path):
     assert again.read_bytes() == path.read_bytes()
 
 
-def test_render_worker_gives_the_same_images_as_rendering_in_process(messages, tmp_path):
-    from pipeline.capture.reading import iter_messages
+def test_render_workers_give_the_same_recording_as_rendering_in_process(short_capture, tmp_path):
+    """Each eye in a worker, the samples written one behind the physics: every message the same
+    (topic, times, sequence, bytes), in the same order; only the params recorded differ."""
+    from mcap.reader import make_reader
 
     path = tmp_path / "parallel.mcap"
-    capture_to(from_dict({**SHORT, "samples": 6, "parallel_render": True}), path)
-    theirs = {(topic, t): m.data for topic, t, m in
-              iter_messages(path, ["/camera/left/image", "/camera/right/image"])}
-    assert len(theirs) == 12
-    for topic in ("/camera/left/image", "/camera/right/image"):
-        for t, m in messages[topic][:6]:
-            assert theirs[(topic, t)] == m.data
+    capture_to(from_dict({**SHORT, "parallel_render": True}), path)
+
+    def read(p):
+        with open(p, "rb") as f:
+            reader = make_reader(f)
+            msgs = [(ch.topic, m.log_time, m.publish_time, m.sequence, m.data)
+                    for _, ch, m in reader.iter_messages(log_time_order=False)]
+            meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        return msgs, meta
+
+    (ours, our_meta), (theirs, their_meta) = read(short_capture[0]), read(path)
+    assert len(theirs) == len(ours) > 10 * SHORT["samples"]
+    assert theirs == ours
+    params = json.loads(their_meta["babble"].pop("params"))
+    assert params.pop("parallel_render") is True
+    assert params == {k: v for k, v in json.loads(our_meta["babble"].pop("params")).items() if k != "parallel_render"}
+    assert their_meta == our_meta

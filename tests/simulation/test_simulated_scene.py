@@ -113,6 +113,27 @@ def test_shapes_out_of_an_eyes_view_are_left_out_and_the_image_is_the_same(view)
     assert big <= left_out and big & drawn_and_seen  # the upper arm's meshes: out of view, and in view
 
 
+def test_seen_link_counts_and_centres_a_links_pixels_exactly():
+    """seen_link's count and centroid are np.nonzero's, to the last bit, on masks of every
+    size; other bodies' and links' pixels and the background left out."""
+    rng = np.random.default_rng(0)
+    for trial in range(40):
+        seg = (rng.integers(0, 3, (240, 320)) + ((rng.integers(-1, 30, (240, 320)) + 1) << 24)).astype(np.int32)
+        seg[rng.random((240, 320)) < rng.random()] = -1
+        if trial % 2:  # one small patch of the link on the background
+            seg[:] = -1
+            r, c = rng.integers(0, 240), rng.integers(0, 320)
+            seg[r:r + rng.integers(1, 30), c:c + rng.integers(1, 30)] = 1 + (29 << 24)
+        for body, link in ((1, 28), (0, -1), (2, 5)):
+            rows, cols = np.nonzero((seg >= 0) & ((seg & 0xFFFFFF) == body) & ((seg >> 24) - 1 == link))
+            n, (u, v) = cameras.seen_link(seg, body, link)
+            assert n == len(rows)
+            if n:
+                assert (u, v) == (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
+            else:
+                assert np.isnan(u) and np.isnan(v)
+
+
 def test_eyes_are_on_the_head_68mm_apart_and_look_down(view):
     left, right = view.eyes["left"], view.eyes["right"]
     assert np.isclose(np.linalg.norm(left.position - right.position), 0.068)
