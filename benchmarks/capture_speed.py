@@ -1,21 +1,27 @@
 """Capture speed: stereo samples per second, and where the time goes.
 
-    .venv/bin/python benchmarks/capture_speed.py [--samples 300]
+    PYTHONPATH=. .venv/bin/python benchmarks/capture_speed.py [--samples 300]
 
-Runs the babble capture (default params otherwise) with the eyes rendered in this process
-and with each eye in a worker process of its own, and prints per sample the main process's
-CPU time stepping the physics and writing the recording, its wall time on images (rendering
-them itself, or waiting for the workers), and per image the CPU time rendering and encoding
-it. Also times one TinyRenderer image of the full robot, of the render model (only the links
-the eyes can see) and of the render model leaving out the shapes out of the eye's view (what
-the capture draws), one PNG encoding at each compression level, and the writing of the frames
-a viewer needs per sample (/tf: every URDF link and the eyes; /joint_states).
+(PYTHONPATH=.: Python puts the script's directory on sys.path, not the current one, so without
+it a second checkout such as a git worktree would measure the installed `pipeline`.)
+
+Runs the babble capture (default params otherwise) with the eyes rendered in this process and
+with each eye in a worker process of its own, and prints the rate; per sample the main
+process's time stepping the physics, writing the recording and on images (rendering them
+itself, or waiting for the workers); per image the time rendering and encoding it; and the
+CPU time of every process per sample, which the machine's other users change less than the
+rate. Also times one TinyRenderer image (left eye, start pose) of the full robot, of the render
+model (the links the eyes can see), of the render model without its shapes out of the eye's
+view, and of the robot laid over the still keyboard (scene.StillKeyboard); one PNG encoding at
+each compression level; and the writing of the frames a viewer needs per sample (/tf: every
+URDF link and the eyes; /joint_states).
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import tempfile
 import time
 from pathlib import Path
@@ -33,6 +39,12 @@ from pipeline.simulation.robot import Robot
 from pipeline.simulation.scene import View
 
 
+def _cpu_seconds() -> float:
+    """User and system CPU s of this process and of its children that have exited."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def _mean_seconds(fn, repeats: int) -> float:
     fn()  # warm-up
     t = time.perf_counter()
@@ -41,9 +53,9 @@ def _mean_seconds(fn, repeats: int) -> float:
     return (time.perf_counter() - t) / repeats
 
 
-def time_one_image(repeats: int = 20) -> tuple[float, float, float, np.ndarray]:
-    """s per image (left eye, start pose): full robot, render model, render model with the
-    shapes out of view left out; and that image."""
+def time_one_image(repeats: int = 20) -> tuple[float, float, float, float, np.ndarray]:
+    """s per image (left eye, start pose): full robot, render model, render model without the
+    shapes out of view, the robot laid over the still keyboard; and that image."""
     cfg = scene_config(from_dict({}))
     view = View(cfg)
     client = p.connect(p.DIRECT)
@@ -51,13 +63,17 @@ def time_one_image(repeats: int = 20) -> tuple[float, float, float, np.ndarray]:
     full.reset_pose()
     p.loadURDF(_urdf_path(), basePosition=list(cfg.keyboard_position), useFixedBase=True,
                physicsClientId=client)
+    start = [p.getJointState(view.robot.id, j, physicsClientId=view.client)[0] for j in view.mirrored]
+    view.set_state(start, [0.0] * len(view.piano.keys))  # the start pose, keys up
     eye = view.eyes["left"]
     out = [_mean_seconds(lambda: cameras.render(eye, c), repeats) for c in (client, view.client)]
     out.append(_mean_seconds(lambda: view.out_of_view.render(eye), repeats))
-    rgb, _ = view.out_of_view.render(eye)
+    view.look("left")  # the keys' state seen once: the next image draws the keyboard alone, then lays over
+    out.append(_mean_seconds(lambda: view.still_keyboard.render("left", eye, view.keys), repeats))
+    rgb, _, _ = view.look("left")
     p.disconnect(client)
     view.close()
-    return out[0], out[1], out[2], rgb
+    return out[0], out[1], out[2], out[3], rgb
 
 
 def time_png_levels(rgb: np.ndarray, repeats: int = 50) -> list[tuple[int, float, int]]:
@@ -95,9 +111,10 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=300)
     args = ap.parse_args()
 
-    full, subset, culled, rgb = time_one_image()
-    print(f"one 320x240 TinyRenderer image: full robot {full * 1e3:.1f} ms, render model {subset * 1e3:.1f} ms, "
-          f"render model without the shapes out of view {culled * 1e3:.1f} ms (left eye, start pose)")
+    full, subset, culled, laid, rgb = time_one_image()
+    print(f"one 320x240 TinyRenderer image (left eye, start pose): full robot {full * 1e3:.1f} ms, render model "
+          f"{subset * 1e3:.1f} ms, without its shapes out of view {culled * 1e3:.1f} ms, laid over the still "
+          f"keyboard {laid * 1e3:.1f} ms")
     print("one PNG encoding: " + ", ".join(f"level {lv} {t * 1e3:.2f} ms {n / 1e3:.1f} kB"
                                            for lv, t, n in time_png_levels(rgb)) + " (the capture's: 3)")
     tf, js, n_tf, n_js = time_viewer_frames()
@@ -107,7 +124,9 @@ def main() -> None:
         for parallel in (False, True):
             cfg = from_dict({"samples": args.samples, "parallel_render": parallel})
             load_before = os.getloadavg()[0]
+            cpu_before = _cpu_seconds()
             stats = capture_to(cfg, Path(tmp) / "bench.mcap")
+            cpu = _cpu_seconds() - cpu_before  # the workers have exited: counted as children
             size = (Path(tmp) / "bench.mcap").stat().st_size
             n = stats.samples
             print(f"{'each eye in a worker' if parallel else 'both eyes in-process':21s}: "
@@ -118,6 +137,8 @@ def main() -> None:
                   f"{stats.write_seconds / n * 1e3:.1f} ms, on images {stats.image_seconds / n * 1e3:.1f} ms "
                   f"({'rendering' if not parallel else 'waiting'}); per image: rendering "
                   f"{stats.render_seconds / n / 2 * 1e3:.1f} ms, encoding {stats.encode_seconds / n / 2 * 1e3:.1f} ms")
+            print(f"{'':23s}CPU time, every process, start-up included: {cpu / n * 1e3:.1f} ms per sample "
+                  f"(on 2 idle cores at best {2 * n / cpu:.0f} samples/s; less sensitive to the load than the rate)")
     print(f"cores: {len(os.sched_getaffinity(0))}, load average {np.round(os.getloadavg(), 2).tolist()}")
 
 

@@ -46,7 +46,7 @@ class BabbleConfig:
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
     image_format: str = "png"  # png (lossless) or jpeg
     jpeg_quality: int = 90
-    parallel_render: bool = False  # render the right eye in a second process (see the benchmark)
+    parallel_render: bool = False  # render each eye in a worker process of its own (see the benchmark)
 
     @property
     def steps_per_control(self) -> int:

@@ -18,18 +18,25 @@ from multiprocessing.connection import Connection
 import cv2
 import numpy as np
 
+try:
+    from numpy.lib.array_utils import byte_bounds
+except ImportError:  # numpy < 2
+    from numpy import byte_bounds
+
 from pipeline.simulation.cameras import EYES
 from pipeline.simulation.scene import SceneConfig, View
 
 
 def _bgr(rgb: np.ndarray) -> np.ndarray:
-    """OpenCV's BGR copy of an RGB image. The renderer's (cameras.render) is a view of its RGBA
-    buffer: converting from that buffer takes one pass, against a strided copy (30x slower)."""
-    base = rgb.base
-    if (isinstance(base, np.ndarray) and base.dtype == np.uint8 and base.ndim == 3 and base.shape[2] == 4
-            and base.shape[:2] == rgb.shape[:2] and base.flags.c_contiguous and rgb.shape[2] == 3
-            and rgb.__array_interface__["data"][0] == base.__array_interface__["data"][0]):
-        return cv2.cvtColor(base, cv2.COLOR_RGBA2BGR)
+    """OpenCV's BGR copy of an RGB image. The renderer's (View.look) is a view of an RGBA buffer:
+    converting from that buffer takes one pass, against a strided copy (30x slower)."""
+    h, w, c = rgb.shape
+    if rgb.dtype == np.uint8 and c == 3 and rgb.strides == (4 * w, 4, 1) and isinstance(rgb.base, np.ndarray):
+        start = rgb.__array_interface__["data"][0]
+        low, high = byte_bounds(rgb.base)
+        if low <= start and start + 4 * w * h <= high:  # the pixels' fourth bytes are in the buffer too
+            rgba = np.lib.stride_tricks.as_strided(rgb, shape=(h, w, 4), strides=rgb.strides, writeable=False)
+            return cv2.cvtColor(rgba, cv2.COLOR_RGBA2BGR)
     return np.ascontiguousarray(rgb[:, :, ::-1])
 
 

@@ -84,6 +84,17 @@ def render(eye: Eye, client: int, segmentation: bool = True):
     return rgb, (np.asarray(seg).reshape(HEIGHT, WIDTH) if segmentation else None)
 
 
+def render_buffers(eye: Eye, client: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The renderer's RGBA image (H x W x 4, uint8), depth buffer (H x W, float32, 0-1, larger
+    farther) and object/link segmentation mask (H x W, int32), as ``render`` draws them."""
+    _, _, rgba, depth, seg = p.getCameraImage(WIDTH, HEIGHT, eye.view_matrix(), eye.projection_matrix(),
+                                              renderer=p.ER_TINY_RENDERER, shadow=0,
+                                              flags=p.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX,
+                                              physicsClientId=client)
+    return (np.asarray(rgba, dtype=np.uint8).reshape(HEIGHT, WIDTH, 4), np.asarray(depth).reshape(HEIGHT, WIDTH),
+            np.asarray(seg).reshape(HEIGHT, WIDTH))
+
+
 def link_mask(seg: np.ndarray, body: int, link: int) -> np.ndarray:
     """Pixels of one link in a segmentation mask from ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX
     (a pixel's value: body + ((link + 1) << 24); -1 where nothing is drawn)."""

@@ -6,11 +6,15 @@ positions before each pair of images: TinyRenderer's cost is in the triangles it
 the legs, waist and head shell are most of them. Of what is left, the upper arm's mesh has
 most of the triangles (11 466 of 14 000) and is out of an eye's view in most images: each
 image leaves out the mesh shapes wholly outside that eye's view (``OutOfView``), which draw
-no pixel, so the image is the same and costs a third less.
+no pixel, so the image is the same and costs a third less. The keyboard is the other half of
+an image's cost, and its keys are still in most samples: while they are, each eye draws the
+robot alone and lays it over the keyboard it drew alone earlier (``StillKeyboard``), pixel by
+pixel by depth, which is what the renderer's depth test does with both in one image.
 """
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,7 +68,7 @@ class OutOfView:
     near plane and beyond one border of the image by OUT_OF_VIEW_MARGIN_PX: then every one of
     its triangles projects outside the image and draws nothing. Such a shape is made
     transparent (alpha 0: TinyRenderer skips it) for that image and given its colour back
-    after it, so the client's state between images is unchanged.
+    after it (``_left_out``), so the client's state between images is unchanged.
     """
 
     def __init__(self, body: int, client: int):
@@ -107,22 +111,87 @@ class OutOfView:
                 out.append(n)
         return out
 
-    def _colour(self, n: int, alpha: float | None = None) -> None:
-        link, i, rgba, _ = self.shapes[n]
-        p.changeVisualShape(self.body, link, shapeIndex=i,
-                            rgbaColor=rgba if alpha is None else [*rgba[:3], alpha],
-                            physicsClientId=self.client)
+    def render(self, eye: cameras.Eye, draw=cameras.render):
+        """``draw(eye, client)`` (``cameras.render``), the shapes out of the eye's view left out."""
+        with _left_out(self.client, [(self.body, *self.shapes[n][:3]) for n in self.hidden(eye)]):
+            return draw(eye, self.client)
 
-    def render(self, eye: cameras.Eye):
-        """``cameras.render(eye, client)``, the shapes out of its view left out."""
-        hidden = self.hidden(eye)
-        for n in hidden:
-            self._colour(n, 0.0)
-        try:
-            return cameras.render(eye, self.client)
-        finally:
-            for n in hidden:
-                self._colour(n)
+
+def _visual_shapes(body: int, client: int) -> list[tuple[int, int, int, list[float]]]:
+    """(body, link, shape index within the link, rgba) of each of a body's visual shapes."""
+    out, index = [], {}
+    for s in p.getVisualShapeData(body, physicsClientId=client):
+        i = index[s[1]] = index.get(s[1], -1) + 1
+        out.append((body, s[1], i, list(s[7])))
+    return out
+
+
+@contextmanager
+def _left_out(client: int, shapes):
+    """Shapes (body, link, shape index, rgba) made transparent, which TinyRenderer skips, and
+    given their colours back after the block."""
+    for body, link, i, rgba in shapes:
+        p.changeVisualShape(body, link, shapeIndex=i, rgbaColor=[*rgba[:3], 0.0], physicsClientId=client)
+    try:
+        yield
+    finally:
+        for body, link, i, rgba in shapes:
+            p.changeVisualShape(body, link, shapeIndex=i, rgbaColor=rgba, physicsClientId=client)
+
+
+class StillKeyboard:
+    """An eye's image as the robot's image laid over the keyboard's, while the keys are still.
+
+    TinyRenderer draws a pixel's colour and segmentation from the one fragment that passes its
+    depth test last: the nearest (no shadows, no blending; a fragment's colour depends on its own
+    object only). So an image of the robot alone (the keyboard left out) laid over an image of
+    the keyboard alone, each pixel from the one whose depth is nearer, is the image of both; the
+    depth buffer is a monotonic function of the depth the test compares, so an inequality in it
+    is one in the test. Where both are drawn at the same depth buffer value the renderer's
+    order would decide: that image is drawn whole instead.
+
+    The keyboard's image is drawn when the keys are where they were at the eye's previous image
+    (still for two images: the keys rest on their stops most of the time), and used while they
+    stay there, to the bit; otherwise the image is drawn whole.
+    """
+
+    def __init__(self, client: int, robot: int, keyboard: int, out_of_view: OutOfView):
+        self.client, self.out_of_view = client, out_of_view
+        self.robot_shapes = _visual_shapes(robot, client)
+        self.keyboard_shapes = _visual_shapes(keyboard, client)
+        self._layer: dict[str, tuple] = {}  # eye -> (keys, rgba, depth, seg) of the keyboard alone
+        self._last_keys: dict[str, tuple] = {}  # eye -> keys at its previous image
+        self.counts = {"laid_over": 0, "whole": 0, "tied": 0}
+
+    def _whole(self, eye: cameras.Eye):
+        return self.out_of_view.render(eye)
+
+    def render(self, name: str, eye: cameras.Eye, keys: tuple):
+        """(rgb, seg) of the eye's image, ``keys`` the keys' positions the client is in."""
+        layer = self._layer.get(name)
+        if layer is None or layer[0] != keys:
+            if self._last_keys.get(name) != keys:
+                self._last_keys[name] = keys
+                self._layer.pop(name, None)
+                self.counts["whole"] += 1
+                return self._whole(eye)
+            with _left_out(self.client, self.robot_shapes):
+                rgba, depth, seg = cameras.render_buffers(eye, self.client)
+            layer = self._layer[name] = (keys, rgba.copy(), depth.copy(), seg.copy())
+        _, k_rgba, k_depth, k_seg = layer
+        with _left_out(self.client, self.keyboard_shapes):
+            r_rgba, r_depth, r_seg = self.out_of_view.render(eye, cameras.render_buffers)
+        robot, keyboard = r_seg >= 0, k_seg >= 0
+        both = robot & keyboard
+        if np.any(both & (r_depth == k_depth)):
+            self.counts["tied"] += 1
+            return self._whole(eye)
+        take = keyboard & ~(both & (r_depth < k_depth))  # the keyboard where it is nearer or alone
+        self.counts["laid_over"] += 1
+        # a pixel's four bytes as one word: a quarter of the elements to choose from
+        rgba = np.where(take, k_rgba.view(np.uint32)[:, :, 0], r_rgba.view(np.uint32)[:, :, 0])
+        rgba = rgba[:, :, None].view(np.uint8)
+        return rgba[:, :, :3], np.where(take, k_seg, r_seg)
 
 
 class View:
@@ -144,12 +213,15 @@ class View:
                                            config.near_plane, config.far_plane)
         self.hand_point = hand_centre()
         self.out_of_view = OutOfView(self.robot.id, self.client)
+        self.still_keyboard = StillKeyboard(self.client, self.robot.id, self.piano.id, self.out_of_view)
+        self.keys: tuple[float, ...] | None = None  # the keys' positions set last (m)
 
     def set_state(self, joints, keys) -> None:
         """Mirror the arm and wrist joints (rad, in ``mirrored`` order) and the keys (m)."""
         for idx, q in zip(self.mirrored, joints):
             p.resetJointState(self.robot.id, idx, float(q), physicsClientId=self.client)
         self.piano.set_positions(keys)
+        self.keys = tuple(float(x) for x in keys)
 
     def hand_position(self) -> np.ndarray:
         """World position of the hand centre."""
@@ -160,7 +232,10 @@ class View:
         """One eye's image (H x W x 3 RGB), the number of hand pixels in it, and the centroid
         (u, v) of those pixels (NaN when none): where the hand is *as seen*, with the parts
         hidden by the forearm or cut by the image border left out."""
-        rgb, seg = self.out_of_view.render(self.eyes[name])
+        if self.keys is None:  # keys never set: where the keyboard loaded them
+            rgb, seg = self.out_of_view.render(self.eyes[name])
+        else:
+            rgb, seg = self.still_keyboard.render(name, self.eyes[name], self.keys)
         hand_px, visible = cameras.seen_link(seg, self.robot.id, self.robot.hand)
         return rgb, hand_px, visible
 

@@ -113,6 +113,34 @@ def test_shapes_out_of_an_eyes_view_are_left_out_and_the_image_is_the_same(view)
     assert big <= left_out and big & drawn_and_seen  # the upper arm's meshes: out of view, and in view
 
 
+def test_robot_laid_over_the_still_keyboard_is_the_image_of_both(view):
+    """View.look with the keys still draws the robot alone over the keyboard drawn alone
+    (StillKeyboard): the same image and segmentation as drawing both at once, where the
+    arm hides the keyboard too, keys up or pressed."""
+    still = view.still_keyboard
+    rng = np.random.default_rng(0)
+    counts = dict(still.counts)
+    robot_over_keys = 0
+    for i, q in enumerate(([-35, 35, 0, 50], [-45, 45, -10, 40], [-25, 25, 10, 60], [-45, 25, 10, 60],
+                           [-30, 40, -5, 55], [-40, 30, 5, 45])):
+        keys = [0.0] * piano.NUM_KEYS if i < 3 else (-0.01 * rng.random(piano.NUM_KEYS)).tolist()
+        for _ in range(3):  # the same state three times: drawn whole, then laid over, twice
+            view.set_state([np.radians(v) for v in q] + [0, 0, 0], keys)
+            for eye in cameras.EYES:
+                rgb, _, _ = view.look(eye)
+                full_rgb, full_seg = cameras.render(view.eyes[eye], view.client)
+                assert np.array_equal(rgb, full_rgb), (q, eye)
+                layer = still._layer.get(eye)
+                if layer is not None:
+                    assert layer[0] == view.keys
+                    rgb, seg = still.render(eye, view.eyes[eye], view.keys)
+                    assert np.array_equal(rgb, full_rgb) and np.array_equal(seg, full_seg), (q, eye)
+                    robot_over_keys += int((cameras.body_mask(full_seg, view.robot.id) & (layer[3] >= 0)).sum())
+    done = {k: still.counts[k] - counts[k] for k in counts}
+    assert done["whole"] == 2 * 4 and done["laid_over"] >= 2 * 14  # whole: at the first image of each key state
+    assert robot_over_keys > 100  # the arm in front of the keyboard: the depth decides
+
+
 def test_seen_link_counts_and_centres_a_links_pixels_exactly():
     """seen_link's count and centroid are np.nonzero's, to the last bit, on masks of every
     size; other bodies' and links' pixels and the background left out."""
