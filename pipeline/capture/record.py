@@ -283,10 +283,12 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
     """
     stats = CaptureStats()
     start = time.perf_counter()
-    scene = Scene(scene_config(cfg))
-    commands = _Commands(cfg, scene)
+    # the render workers (parallel_render) start while this process builds the physics
     renderer = make_renderer(scene_config(cfg), cfg.image_format, cfg.jpeg_quality, cfg.parallel_render)
+    scene = None
     try:
+        scene = Scene(scene_config(cfg))
+        commands = _Commands(cfg, scene)
         rec = mcap_io.Recording(stream)
         frames = Frames(renderer.eyes)
         _write_static(rec, cfg, renderer.eyes, frames)
@@ -339,7 +341,8 @@ def capture(cfg: BabbleConfig, stream, progress=None, on_sample=None) -> Capture
         rec.finish()
     finally:
         renderer.close()
-        scene.close()
+        if scene is not None:
+            scene.close()
     stats.seconds = time.perf_counter() - start
     return stats
 

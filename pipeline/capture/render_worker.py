@@ -186,18 +186,25 @@ class ParallelRenderer:
     ahead = 1
 
     def __init__(self, config: SceneConfig, fmt: str, quality: int):
+        """Starts the workers; ``eyes`` waits for them to be ready (the caller builds its own
+        scene meanwhile)."""
         self._workers = []
+        self._eyes = None
         try:
             for eyes, ground_truth in ((("left",), True), (("right",), False)):
                 self._workers.append(_Worker((config, fmt, quality, eyes, ground_truth)))
-            seen = [w.recv() for w in self._workers]
         except BaseException:
             self.close()
             raise
-        self.eyes = seen[0]
-        if any(not np.allclose(seen[1][n].position, self.eyes[n].position) for n in EYES):
-            self.close()
-            raise RuntimeError("the render workers' eyes differ")
+
+    @property
+    def eyes(self):
+        if self._eyes is None:
+            seen = [w.recv() for w in self._workers]
+            if any(not np.allclose(seen[1][n].position, seen[0][n].position) for n in EYES):
+                raise RuntimeError("the render workers' eyes differ")
+            self._eyes = seen[0]
+        return self._eyes
 
     def submit(self, joints, keys) -> None:
         job = (list(joints), list(keys))
