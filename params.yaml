@@ -40,7 +40,7 @@ babble:
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
   image_format: png      # png or jpeg
   jpeg_quality: 90
-  parallel_render: true  # the right eye in a second process: 1.6x faster on 2 idle cores; false: one process
+  parallel_render: true  # each eye in a worker process of its own (the same bytes); false: one process
 
 # --- learning: the same code and keys as studies/icub2019/params.yaml -------------------
 # The paper's Table 1: named masks (present blocks); train: false drops a case from the

@@ -1,9 +1,9 @@
 """Capture speed: stereo samples per second, and where the time goes.
 
-    PYTHONPATH=. .venv/bin/python benchmarks/capture_speed.py [--samples 300]
+    .venv/bin/python benchmarks/capture_speed.py [--samples 300]
 
-(PYTHONPATH=.: Python puts the script's directory on sys.path, not the current one, so without
-it a second checkout such as a git worktree would measure the installed `pipeline`.)
+(From a second checkout, such as a git worktree, add PYTHONPATH=.: Python puts the script's
+directory on sys.path, not the current one, and would measure the installed `pipeline`.)
 
 Runs the babble capture (default params otherwise) with the eyes rendered in this process and
 with each eye in a worker process of its own, and prints the rate; per sample the main

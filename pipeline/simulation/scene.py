@@ -48,8 +48,8 @@ class SceneConfig:
     touch_threshold: float = 0.01
 
 
-# A shape is left out of an eye's image only when every corner of its convex hull projects at
-# least this far outside the image on one side (and in front of the eye's near plane): the
+# A shape is left out of an eye's image only when every vertex of its mesh projects at least
+# this far outside the image on one side (and in front of the eye's near plane): the
 # renderer's single-precision arithmetic moves a vertex by far less than a pixel.
 OUT_OF_VIEW_MARGIN_PX = 4.0
 
@@ -62,20 +62,20 @@ class OutOfView:
     """The robot's mesh shapes in one render client, to leave out of an eye's image those that
     cannot draw a pixel in it.
 
-    Each shape is kept as the corners of its mesh's convex hull in its link's frame (PyBullet's
-    visual frame is relative to the URDF link frame, which ``getLinkState`` gives as its 5th and
-    6th values). A shape is out of an eye's view when all the corners are in front of the eye's
-    near plane and beyond one border of the image by OUT_OF_VIEW_MARGIN_PX: then every one of
-    its triangles projects outside the image and draws nothing. Such a shape is made
-    transparent (alpha 0: TinyRenderer skips it) for that image and given its colour back
-    after it (``_left_out``), so the client's state between images is unchanged.
+    Each shape is kept as its mesh's vertices in its link's frame (PyBullet's visual frame is
+    relative to the URDF link frame, which ``getLinkState`` gives as its 5th and 6th values). A
+    shape is out of an eye's view when all its vertices are in front of the eye's near plane
+    and beyond one border of the image by OUT_OF_VIEW_MARGIN_PX: then every one of its
+    triangles projects outside the image and draws nothing. Each border is a plane through the
+    eye, so the test is the vertices' extremes along five directions (the four borders' normals
+    and the gaze), brought into the link's frame. Such a shape is made transparent (alpha 0:
+    TinyRenderer skips it) for that image and given its colour back after it (``_left_out``),
+    so the client's state between images is unchanged.
     """
 
     def __init__(self, body: int, client: int):
-        from scipy.spatial import ConvexHull
-
         self.body, self.client = body, client
-        self.shapes = []  # (link, shape index within the link, rgba, hull corners in the link frame)
+        self.shapes = []  # (link, shape index within the link, rgba, vertices in the link frame, 3 x V)
         index: dict[int, int] = {}
         for s in p.getVisualShapeData(body, physicsClientId=client):
             link = s[1]
@@ -88,26 +88,34 @@ class OutOfView:
             except ValueError:
                 continue
             verts = np.asarray(s[5]) + (verts * np.asarray(s[3])) @ _matrix(s[6]).T
-            self.shapes.append((link, i, list(s[7]), verts[ConvexHull(verts).vertices]))
+            self.shapes.append((link, i, list(s[7]), np.ascontiguousarray(verts.T)))  # 3 x V
         self.links = sorted({sh[0] for sh in self.shapes})
+
+    @staticmethod
+    def _directions(eye: cameras.Eye) -> np.ndarray:
+        """3 x 5, world: a point c (optical frame, z > 0) is beyond the left border by the margin
+        when n0 . c < 0, the right when n1 . c > 0, the top when n2 . c < 0, the bottom when
+        n3 . c > 0 (u = CX + FX x / z, v = CY + FY y / z); n4 is the gaze (depth)."""
+        m = OUT_OF_VIEW_MARGIN_PX
+        x, y, z = eye.rotation.T
+        return np.stack([cameras.FX * x + (cameras.CX + m) * z, cameras.FX * x + (cameras.CX - cameras.WIDTH - m) * z,
+                         cameras.FY * y + (cameras.CY + m) * z, cameras.FY * y + (cameras.CY - cameras.HEIGHT - m) * z,
+                         z], axis=1)
 
     def hidden(self, eye: cameras.Eye) -> list[int]:
         """Indices (into ``shapes``) of the shapes wholly out of ``eye``'s view."""
         states = p.getLinkStates(self.body, self.links, computeForwardKinematics=True,
                                  physicsClientId=self.client)
         pose = {l: (np.asarray(st[4]), _matrix(st[5])) for l, st in zip(self.links, states)}
-        m = OUT_OF_VIEW_MARGIN_PX
+        dirs = self._directions(eye)
         out = []
-        for n, (link, _, _, corners) in enumerate(self.shapes):
+        for n, (link, _, _, verts) in enumerate(self.shapes):
             pos, rot = pose[link]
-            c = (pos + corners @ rot.T - eye.position) @ eye.rotation  # optical frame
-            z = c[:, 2]
-            if z.min() <= eye.near:
-                continue
-            u = cameras.CX + cameras.FX * c[:, 0] / z
-            v = cameras.CY + cameras.FY * c[:, 1] / z
-            if (u.max() < -m or u.min() > cameras.WIDTH + m or v.max() < -m
-                    or v.min() > cameras.HEIGHT + m):
+            # vertex v is at pos + rot v (world): dirs . (that - eye), 5 x V (this way round: fast)
+            along = (dirs.T @ rot) @ verts
+            offset = (pos - eye.position) @ dirs
+            low, high = along.min(axis=1) + offset, along.max(axis=1) + offset
+            if low[4] > eye.near and (high[0] < 0 or low[1] > 0 or high[2] < 0 or low[3] > 0):
                 out.append(n)
         return out
 
