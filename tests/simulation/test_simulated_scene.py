@@ -86,6 +86,82 @@ def test_render_model_draws_the_same_image_as_the_full_robot(view):
         p.disconnect(client)
 
 
+def test_shapes_out_of_an_eyes_view_are_left_out_and_the_image_is_the_same(view):
+    """View.look leaves out the mesh shapes wholly outside an eye's view (OutOfView): the same
+    image and segmentation as drawing every shape, in poses where some are left out and the
+    others drawn, and the client's colours given back after each image."""
+    cull = view.out_of_view
+    assert len(cull.shapes) == 6  # the render model's mesh shapes: two on r_shoulder_3
+    left_out, drawn_and_seen = set(), set()
+    for q in ([-35, 35, 0, 50], [-45, 45, -10, 40], [-45, 25, 10, 60], [-25, 25, -10, 40],
+              [-45, 45, 10, 60], [-25, 45, 10, 40]):
+        view.set_state([np.radians(v) for v in q] + [0, 0, 0], [0.0] * piano.NUM_KEYS)
+        for eye in cameras.EYES:
+            hidden = cull.hidden(view.eyes[eye])
+            rgb, seg = cull.render(view.eyes[eye])
+            full_rgb, full_seg = cameras.render(view.eyes[eye], view.client)  # every shape drawn
+            assert np.array_equal(rgb, full_rgb) and np.array_equal(seg, full_seg), (q, eye)
+            for n, (link, *_rest) in enumerate(cull.shapes):
+                if n in hidden:
+                    left_out.add(n)
+                elif cameras.link_mask(full_seg, view.robot.id, link).any():
+                    drawn_and_seen.add(n)
+            shapes = {l for n, (l, *_r) in enumerate(cull.shapes) if n not in hidden}
+            assert all(not cameras.link_mask(full_seg, view.robot.id, l).any()
+                       for l, *_r in cull.shapes if l not in shapes)  # a link left out shows nowhere
+    big = {n for n, (link, i, *_r) in enumerate(cull.shapes) if link == view.robot.link["r_shoulder_3"]}
+    assert big <= left_out and big & drawn_and_seen  # the upper arm's meshes: out of view, and in view
+
+
+def test_robot_laid_over_the_still_keyboard_is_the_image_of_both(view):
+    """View.look with the keys still draws the robot alone over the keyboard drawn alone
+    (StillKeyboard): the same image and segmentation as drawing both at once, where the
+    arm hides the keyboard too, keys up or pressed."""
+    still = view.still_keyboard
+    rng = np.random.default_rng(0)
+    counts = dict(still.counts)
+    robot_over_keys = 0
+    for i, q in enumerate(([-35, 35, 0, 50], [-45, 45, -10, 40], [-25, 25, 10, 60], [-45, 25, 10, 60],
+                           [-30, 40, -5, 55], [-40, 30, 5, 45])):
+        keys = [0.0] * piano.NUM_KEYS if i < 3 else (-0.01 * rng.random(piano.NUM_KEYS)).tolist()
+        for _ in range(3):  # the same state three times: drawn whole, then laid over, twice
+            view.set_state([np.radians(v) for v in q] + [0, 0, 0], keys)
+            for eye in cameras.EYES:
+                rgb, _, _ = view.look(eye)
+                full_rgb, full_seg = cameras.render(view.eyes[eye], view.client)
+                assert np.array_equal(rgb, full_rgb), (q, eye)
+                layer = still._layer.get(eye)
+                if layer is not None:
+                    assert layer[0] == view.keys
+                    rgb, seg = still.render(eye, view.eyes[eye], view.keys)
+                    assert np.array_equal(rgb, full_rgb) and np.array_equal(seg, full_seg), (q, eye)
+                    robot_over_keys += int((cameras.body_mask(full_seg, view.robot.id) & (layer[3] >= 0)).sum())
+    done = {k: still.counts[k] - counts[k] for k in counts}
+    assert done["whole"] == 2 * 4 and done["laid_over"] >= 2 * 14  # whole: at the first image of each key state
+    assert robot_over_keys > 100  # the arm in front of the keyboard: the depth decides
+
+
+def test_seen_link_counts_and_centres_a_links_pixels_exactly():
+    """seen_link's count and centroid are np.nonzero's, to the last bit, on masks of every
+    size; other bodies' and links' pixels and the background left out."""
+    rng = np.random.default_rng(0)
+    for trial in range(40):
+        seg = (rng.integers(0, 3, (240, 320)) + ((rng.integers(-1, 30, (240, 320)) + 1) << 24)).astype(np.int32)
+        seg[rng.random((240, 320)) < rng.random()] = -1
+        if trial % 2:  # one small patch of the link on the background
+            seg[:] = -1
+            r, c = rng.integers(0, 240), rng.integers(0, 320)
+            seg[r:r + rng.integers(1, 30), c:c + rng.integers(1, 30)] = 1 + (29 << 24)
+        for body, link in ((1, 28), (0, -1), (2, 5)):
+            rows, cols = np.nonzero((seg >= 0) & ((seg & 0xFFFFFF) == body) & ((seg >> 24) - 1 == link))
+            n, (u, v) = cameras.seen_link(seg, body, link)
+            assert n == len(rows)
+            if n:
+                assert (u, v) == (float(cols.mean() + 0.5), float(rows.mean() + 0.5))
+            else:
+                assert np.isnan(u) and np.isnan(v)
+
+
 def test_eyes_are_on_the_head_68mm_apart_and_look_down(view):
     left, right = view.eyes["left"], view.eyes["right"]
     assert np.isclose(np.linalg.norm(left.position - right.position), 0.068)
