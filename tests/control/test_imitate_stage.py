@@ -142,3 +142,39 @@ def test_bad_params_and_inputs_are_errors_naming_them(inputs, tmp_path, capsys):
     assert main(_args(d, **{"--others": tmp_path / "fast.parquet"})) == 2
     assert "fast.parquet" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("sig, code", [(__import__("signal").SIGTERM, 143)])
+def test_a_signal_stops_the_repetitions_workers_and_leaves_nothing(inputs, tmp_path, sig, code):
+    import subprocess
+    import sys
+    import time
+
+    from tests.test_reliability import _alive, _children
+
+    d = inputs
+    prm = yaml.safe_load((d / "params.yaml").read_text())
+    prm["imitate"].update({"jobs": 2, "segments": 2, "segment_steps": 5, "compare_commands": True})
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(prm))
+    out = tmp_path / "out"
+    argv = _args(d, **{"--params": tmp_path / "p.yaml", "--model": d / "models", "--metrics": out / "m.json",
+                       "--out-dir": out})
+    parent = subprocess.Popen([sys.executable, "-m", "pipeline", *argv], cwd=ROOT, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE)
+    seen: set[int] = set()
+    t0 = time.time()
+    while len(seen) < 2 and parent.poll() is None and time.time() - t0 < 120:
+        seen |= _children(parent.pid)
+        time.sleep(0.05)
+    time.sleep(1.0)  # the workers are running their repetitions
+    seen |= _children(parent.pid)
+    parent.send_signal(sig)
+    _, err = parent.communicate(timeout=60)
+    assert parent.returncode == code, err.decode()[-500:]
+    deadline = time.time() + 5
+    while any(_alive(p) for p in seen) and time.time() < deadline:
+        time.sleep(0.05)
+    assert not any(_alive(p) for p in seen), "a worker outlived the stage"
+    assert not out.exists() or not any(out.rglob("*")), "something was written"
+    assert b"Traceback" not in err
