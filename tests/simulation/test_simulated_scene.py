@@ -122,3 +122,54 @@ def test_pushing_the_hand_onto_a_key_touches_and_sounds_it(scene):
 
 def test_keys_stop_at_their_travel(scene):
     assert np.all(scene.piano.positions() >= -piano.TRAVEL - 1e-3)
+
+
+TIP = (-0.078, -0.002, -0.013, 0.005)  # params.yaml's babble.fingertip
+
+
+def _press(scene, seconds=2.0):
+    """Shoulder pitch up from the start pose: the arm lowers onto the keyboard. The MIDI
+    events, whether the skin felt it, and each contact of the hand with a key as (key, the
+    contact point in the hand link's frame)."""
+    scene.set_arm_positions([-35, 35, 0, 50])
+    for k in scene.piano.keys:
+        p.resetJointState(scene.piano.id, k, 0.0, 0.0, physicsClientId=scene.physics)
+    scene.piano.sounding = [False] * piano.NUM_KEYS
+    scene.set_arm_velocity([20, 0, 0, 0])
+    events, touch, contacts = [], False, []
+    for _ in range(int(240 * seconds)):
+        events += scene.step()
+        touch |= scene.skin.read()["touch"]
+        pos, rot = scene.robot.link_pose(scene.robot.hand)
+        for c in p.getContactPoints(bodyA=scene.robot.id, bodyB=scene.piano.id, physicsClientId=scene.physics):
+            assert c[3] == scene.robot.hand  # no other link of the arm reaches the keys
+            if c[4] >= 0:
+                contacts.append((c[4], rot.T @ (np.array(c[5]) - pos)))
+    scene.set_arm_velocity([0, 0, 0, 0])
+    return events, touch, contacts
+
+
+def test_with_a_fingertip_only_the_fingertip_touches_the_keys():
+    tipped = Scene(SceneConfig(fingertip=TIP))
+    try:
+        centre, radius = tipped.robot.tip
+        assert np.allclose(centre, TIP[:3]) and radius == TIP[3]
+        events, touch, contacts = _press(tipped)
+        assert contacts and touch  # the fingertip presses the keys, and the skin feels it
+        # every contact is on the fingertip's sphere: the rest of the hand (15 cm long) passes
+        # through the keys. Most are on its surface; pushed past the key's stop (this test drives
+        # the arm beyond the babbling box) the sphere sinks in a little (measured: 10 mm at most)
+        dist = np.array([np.linalg.norm(x - centre) for _, x in contacts])
+        assert dist.max() < 2.5 * radius and np.median(np.abs(dist - radius)) < 1e-3
+        ons = [e.key for e in events if e.kind == "note_on"]
+        assert ons and set(ons) <= {k for k, _ in contacts}
+    finally:
+        tipped.close()
+
+
+def test_without_a_fingertip_the_hand_mesh_touches_the_keys(scene):
+    assert scene.robot.tip is None
+    _, touch, contacts = _press(scene)
+    assert touch and contacts
+    spread = np.ptp(np.array([x for _, x in contacts]), axis=0)
+    assert spread.max() > 0.02  # contacts spread over the hand's side, not one point
