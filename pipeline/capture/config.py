@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-
-import numpy as np
 from dataclasses import dataclass, field
 from pipeline import params as P
 from pipeline.capture.babbling import PATTERNS, SINES
@@ -46,9 +44,6 @@ class BabbleConfig:
     far_plane: float = 3.0  # m
     keyboard_position: tuple = (-0.33, 0.32, 0.027)  # m, world: centre of the key tops
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
-    # the fingertip contact: [x, y, z, radius] m in the hand link's frame, a sphere that alone of
-    # the hand touches the keys (simulation/robot.py TIP_LINK); [] (default): the hand's mesh does
-    fingertip: tuple = ()
     image_format: str = "png"  # png (lossless) or jpeg
     jpeg_quality: int = 90
     parallel_render: bool = False  # render the right eye in a second process (see the benchmark)
@@ -67,10 +62,6 @@ class BabbleConfig:
         d["keyboard_position"] = list(self.keyboard_position)
         d["home"] = {j: self.home[j] for j in JOINTS}
         d["reach"] = list(self.reach)
-        if self.fingertip:  # recorded only when set: the default recording is byte for byte as before
-            d["fingertip"] = list(self.fingertip)
-        else:
-            del d["fingertip"]
         return d
 
 
@@ -163,19 +154,8 @@ def _shape(d: dict) -> dict:
     kp = d["keyboard_position"]
     if not isinstance(kp, (list, tuple)) or len(kp) != 3:
         raise ParamError(f"{SECTION}.keyboard_position", f"expected [x, y, z] in metres, got {kp!r}")
-    tip = d["fingertip"]
-    if not isinstance(tip, (list, tuple)) or len(tip) not in (0, 4):
-        raise ParamError(f"{SECTION}.fingertip", f"expected [] (none) or [x, y, z, radius] in metres (hand link "
-                         f"frame), got {tip!r}")
-    tip = tuple(_number(f"fingertip[{i}]", v) for i, v in enumerate(tip))
-    if tip and not 0.0 < tip[3] <= 0.02:
-        raise ParamError(f"{SECTION}.fingertip", f"radius (the 4th value) must be in (0, 0.02] m, got {tip[3]!r}")
-    if tip and float(np.linalg.norm(tip[:3])) > 0.2:
-        raise ParamError(f"{SECTION}.fingertip", f"[x, y, z] must be on the hand (within 0.2 m of the hand link's "
-                         f"origin), got {list(tip[:3])}")
     return {"home": {j: _number(f"home.{j}", home[j], lo=0.0, hi=1.0) for j in JOINTS}, "reach": reach,
-            "keyboard_position": tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp)),
-            "fingertip": tip}
+            "keyboard_position": tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp))}
 
 
 def _joint_limits(lims) -> dict:

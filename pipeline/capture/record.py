@@ -39,7 +39,7 @@ def scene_config(cfg: BabbleConfig) -> SceneConfig:
     return SceneConfig(physics_rate=cfg.physics_rate, eye_tilt=cfg.eye_tilt,
                        eye_version=cfg.eye_version, near_plane=cfg.near_plane,
                        far_plane=cfg.far_plane, keyboard_position=tuple(cfg.keyboard_position),
-                       touch_threshold=cfg.touch_threshold, fingertip=tuple(cfg.fingertip))
+                       touch_threshold=cfg.touch_threshold)
 
 
 def versions() -> dict[str, str]:

@@ -46,22 +46,6 @@ SPEED_LIMIT_DEG_S: dict[str, float] = {j: 60.0 for j in JOINTS}
 # drawing them is what made one TinyRenderer image cost ~45 ms (docs/simulation.md).
 RENDERED_LINKS = ("r_shoulder_3", "r_elbow_1", "r_forearm", "r_wrist_1", "r_hand")
 
-# The fingertip contact (babble.fingertip): the hand's collision geometry replaced by one small
-# sphere fixed in the hand link's frame, so that only that point of the hand touches anything
-# (the keys, the keyboard's case, the body). Its visual mesh is unchanged: the eyes see the
-# same hand. (A sphere on a link of its own, on a locked joint so that the physics could filter
-# the hand's mesh from the keys, gave way by 4-7 mm under the arm's push: measured.)
-
-
-def _fingertip_collision(root: ET.Element, fingertip) -> None:
-    x, y, z, radius = (float(v) for v in fingertip)
-    link = next(l for l in root.findall("link") if l.get("name") == HAND_LINK)
-    for el in link.findall("collision"):
-        link.remove(el)
-    collision = ET.SubElement(link, "collision")
-    ET.SubElement(collision, "origin", xyz=f"{x!r} {y!r} {z!r}", rpy="0 0 0")
-    ET.SubElement(ET.SubElement(collision, "geometry"), "sphere", radius=repr(radius))
-
 
 def model_file() -> Path:
     import icub_models
@@ -140,7 +124,7 @@ def _freeze_joints(root: ET.Element, moving: set[str]) -> None:
                     joint.remove(el)
 
 
-def prepared_urdf(render_only: bool = False, rigid_body: bool = False, fingertip=None) -> Path:
+def prepared_urdf(render_only: bool = False, rigid_body: bool = False) -> Path:
     """A copy of the model with absolute mesh paths and no Gazebo plugins, in a cache dir.
 
     ``render_only`` keeps visuals of RENDERED_LINKS only and drops every other link's visual
@@ -150,14 +134,11 @@ def prepared_urdf(render_only: bool = False, rigid_body: bool = False, fingertip
     ``rigid_body`` freezes every joint but the right arm's and wrist's at the paper's pose:
     they never move, and as fixed joints they merge into one rigid body, which makes each
     physics step several times cheaper than holding 25 joints with motors.
-
-    ``fingertip`` (x, y, z, radius), m in the hand link's frame, replaces the hand's collision
-    mesh by that sphere (the fingertip contact); None (default) leaves the model as it is.
     """
     src = model_file()
     share = src.parents[2]  # .../share/iCub: what package://iCub stands for
     key = hashlib.sha1(f"v2{src}{src.stat().st_mtime_ns}{render_only}{rigid_body}{RENDERED_LINKS}"
-                       f"{sorted(POSE_DEG.items())}{'' if fingertip is None else ('tip3', tuple(map(float, fingertip)))}".encode())
+                       f"{sorted(POSE_DEG.items())}".encode())
     out = Path(tempfile.gettempdir()) / "icub_mvae_urdf" / key.hexdigest()[:16] / "model.urdf"
     if out.exists():
         return out
@@ -185,8 +166,6 @@ def prepared_urdf(render_only: bool = False, rigid_body: bool = False, fingertip
                 mesh = el.find("geometry/mesh")
                 if mesh is not None:
                     mesh.set("filename", mesh.get("filename").replace("package://iCub", str(share)))
-    if fingertip is not None and not render_only:
-        _fingertip_collision(root, fingertip)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(f".tmp{os.getpid()}")
     tree.write(tmp)
@@ -198,13 +177,13 @@ class Robot:
     """The loaded iCub in one client, with name -> index maps."""
 
     def __init__(self, client: int, render_only: bool = False, rigid_body: bool = False,
-                 self_collision: bool = False, fingertip=None):
+                 self_collision: bool = False):
         self.client = client
         flags = p.URDF_MERGE_FIXED_LINKS
         if self_collision:
             flags |= p.URDF_USE_SELF_COLLISION
         with quiet_stdio():
-            self.id = p.loadURDF(str(prepared_urdf(render_only, rigid_body, fingertip)), useFixedBase=True, flags=flags,
+            self.id = p.loadURDF(str(prepared_urdf(render_only, rigid_body)), useFixedBase=True, flags=flags,
                                  physicsClientId=client)
         n = p.getNumJoints(self.id, physicsClientId=client)
         infos = [p.getJointInfo(self.id, j, physicsClientId=client) for j in range(n)]
@@ -214,8 +193,6 @@ class Robot:
         self.arm = [self.joint[ARM_JOINTS[j]] for j in JOINTS]
         self.hand = self.link[HAND_LINK]
         self.head = self.link.get(HEAD_LINK)  # merged into the body when rigid_body
-        # the fingertip contact (hand link frame, m) and its radius, None without one
-        self.tip = None if fingertip is None else (np.asarray(fingertip[:3], float), float(fingertip[3]))
         self.num_joints = n
 
     def reset_pose(self, arm_deg: dict[str, float] | None = None) -> None:

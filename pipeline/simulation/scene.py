@@ -39,7 +39,6 @@ class SceneConfig:
     far_plane: float = 3.0
     keyboard_position: tuple[float, float, float] = (-0.30, 0.20, -0.02)
     touch_threshold: float = 0.01
-    fingertip: tuple = ()  # (x, y, z, radius) m in the hand link's frame: the hand's only collision shape; () its mesh
 
 
 class View:
@@ -106,7 +105,7 @@ class Scene:
         p.setPhysicsEngineParameter(fixedTimeStep=1.0 / config.physics_rate,
                                     deterministicOverlappingPairs=1, physicsClientId=pc)
         p.setGravity(0, 0, -9.81, physicsClientId=pc)
-        self.robot = Robot(pc, rigid_body=True, self_collision=True, fingertip=tuple(config.fingertip) or None)
+        self.robot = Robot(pc, rigid_body=True, self_collision=True)
         self.robot.reset_pose()
         self._filter_self_collisions()
         self.piano = Piano(pc, config.keyboard_position)

@@ -34,11 +34,6 @@ def test_defaults_and_repo_params_are_valid():
      "babble.home.shoulder_pitch"),
     ({"reach": [0.8, 0.2]}, "babble.reach"),
     ({"reach": [0.5]}, "babble.reach"),
-    ({"fingertip": [-0.08, 0.0, -0.013]}, "babble.fingertip"),
-    ({"fingertip": [-0.08, 0.0, -0.013, 0.0]}, "babble.fingertip"),
-    ({"fingertip": [-0.08, 0.0, -0.013, 0.05]}, "babble.fingertip"),
-    ({"fingertip": [-0.5, 0.0, -0.013, 0.005]}, "babble.fingertip"),
-    ({"fingertip": [-0.08, "x", -0.013, 0.005]}, "babble.fingertip[1]"),
 ])
 def test_bad_params_fail_naming_the_parameter(raw, key):
     with pytest.raises(ParamError) as err:
@@ -56,10 +51,3 @@ def test_bad_file_names_the_file_and_the_key(tmp_path):
     (tmp_path / "other.yaml").write_text("train: {}\n")
     with pytest.raises(ParamError, match="section missing"):
         load(tmp_path / "other.yaml")
-
-
-def test_fingertip_is_off_by_default_and_recorded_only_when_set():
-    assert BabbleConfig().fingertip == () and "fingertip" not in BabbleConfig().to_dict()
-    cfg = from_dict({"fingertip": [-0.078, -0.002, -0.013, 0.005]})
-    assert cfg.fingertip == (-0.078, -0.002, -0.013, 0.005)
-    assert cfg.to_dict()["fingertip"] == [-0.078, -0.002, -0.013, 0.005]
