@@ -272,6 +272,7 @@ stages:
       - imitate
       - cases
       - track
+      - dataset.highest_note  # imitate.refine: the forward model's s_prev (note / highest_note)
       - babble.sample_rate
       - babble.control_rate
       - babble.physics_rate

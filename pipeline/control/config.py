@@ -24,6 +24,10 @@ class ImitateConfig:
     # the model's command times this gain before it is sent; 1.0 is the paper's loop (the model's
     # command as it comes). A diagnosis knob: the loop's undershoot measured with it (docs/imitation.md)
     command_gain: float = 1.0
+    # Gauss-Newton steps refining the model's command with its own forward model (the
+    # previous_only case): the command whose predicted v_t is the target; 0 = the paper's loop
+    # (the inverse's command as it comes). docs/imitation.md "The piano"
+    refine: int = 0
     compare_commands: bool = True  # also run the model with the other commands on the babbling targets
     piano_start: str = "nearest"  # q of the training frame whose v is nearest the target's first v, or babbling_start
     # the Cartesian baseline's placed point: end_effector (iKin's palm frame r_hand_dh_frame, the
@@ -47,6 +51,8 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
     require(cfg.command in COMMANDS, f"{SECTION}.command", f"expected one of {list(COMMANDS)}", source)
     require(cfg.command_gain > 0, f"{SECTION}.command_gain", "expected a number > 0 (1.0: the model's command as it is)",
             source)
+    require(isinstance(cfg.refine, int) and 0 <= cfg.refine <= 20, f"{SECTION}.refine",
+            "expected an integer in 0-20 (Gauss-Newton steps; 0: the model's inverse as it comes)", source)
     require(cfg.piano_start in PIANO_STARTS, f"{SECTION}.piano_start", f"expected one of {list(PIANO_STARTS)}", source)
     require(cfg.cartesian_point in CARTESIAN_POINTS, f"{SECTION}.cartesian_point",
             f"expected one of {list(CARTESIAN_POINTS)}", source)

@@ -25,7 +25,7 @@ from pipeline.capture import config as babble_config
 from pipeline.control import scoring, targets as T
 from pipeline.control.cartesian import POINTS, CartesianController, Kinematics, calibrate
 from pipeline.control.config import COMMANDS, ImitateConfig, from_params
-from pipeline.control.loop import ModelController, check_case, run_target
+from pipeline.control.loop import ModelController, check_case, forward_case, run_target
 from pipeline.control.plant import Plant
 from pipeline.capture.record import scene_config
 from pipeline.dataset import frames as frames_table
@@ -181,8 +181,10 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
              "end effector %s, hand centre %s", np.round(calib["offset_m"], 4), calib["frames"],
              1e3 * calib["residual_median_m"], 1e3 * calib["residual_p95_m"], np.round(kin.locals["end_effector"], 4),
              np.round(kin.locals["hand_centre"], 4))
+    prm = P.load(args.params, check_model_params)
+    fwd, note = forward_case(prm, cfg.refine), int((prm.raw.get("dataset") or {}).get("highest_note", 76))
     model = lambda command: ModelController(inp.net, inp.norm, s.case.mask, command, plant.controls,  # noqa: E731
-                                            cfg.command_gain)
+                                            cfg.command_gain, cfg.refine, fwd, lambda: plant.senses(note))
     period = 1.0 / s.babble.sample_rate
     cart = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control)  # the paper's baseline: cfg.cartesian_point
     refs = [CartesianController(kin, plant.eyes, cfg, period, plant.dt_control, point=pt, name=f"cartesian_{pt}")

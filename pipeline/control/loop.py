@@ -26,6 +26,26 @@ from pipeline.errors import ParamError
 SOURCES = {"q_prev": "own q (encoders)", "v_prev": "own v (tracked)", "v_t": "the target"}
 
 
+# what the forward case used to refine the command must hold, all of it known to the loop
+FORWARD_SOURCES = {"q_prev": "own q (encoders)", "v_prev": "own v (tracked)", "p_prev": "own touch (skin)",
+                   "s_prev": "the keys sounding", "u_prev": "the command tried"}
+
+
+def forward_case(prm, refine: int):
+    """The mask of the forward case (cases.previous_only) that refines the model's command, or
+    None when ``imitate.refine`` is 0; a ParamError when it asks for what the loop cannot fill."""
+    if not refine:
+        return None
+    case = prm.cases.get("previous_only")
+    if case is None:
+        raise ParamError("cases.previous_only", "missing: imitate.refine > 0 refines the command with it", prm.source)
+    extra = [b for b in case.present if b not in FORWARD_SOURCES]
+    if extra or "u_prev" not in case.present:
+        raise ParamError("cases.previous_only.present", f"imitate.refine needs a forward case from "
+                         f"{sorted(FORWARD_SOURCES)} holding u_prev, got {list(case.present)}", prm.source)
+    return case.mask
+
+
 def check_case(present, source: str = "params.yaml") -> None:
     extra = [b for b in present if b not in SOURCES]
     if extra:
@@ -36,15 +56,29 @@ def check_case(present, source: str = "params.yaml") -> None:
 
 
 class ModelController:
-    name = "model"
+    """The model's command for the sample: its inverse (the imitation case), optionally refined
+    by its own forward model (``refine`` > 0 Gauss-Newton steps, ``forward_mask`` the
+    previous_only case: q, v, p, s, u at t-1 -> v_t): the command whose predicted v_t is the
+    target (internal-model control; docs/imitation.md "The piano"). ``senses() -> (touch,
+    sound)`` gives the forward model's p_{t-1} and s_{t-1} (the plant's skin and keys)."""
 
-    def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0):
+    name = "model"
+    REFINE_STEP = 0.5  # deg/s: the finite difference of the forward model's Jacobian in u
+    REFINE_DAMPING = 1.0  # px^2 per (deg/s)^2: Levenberg-Marquardt damping of a refinement step
+
+    def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0,
+                 refine: int = 0, forward_mask=None, senses=None):
         self.net = net  # NumpyModel (frozen): N x 28 rows -> (mean, log_var)
         self.norm = norm
         self.mask = np.asarray(mask, bool)
         self.command = command
         self.controls = controls
         self.gain = float(gain)  # 1.0: the model's command as it is (imitate.command_gain)
+        self.refine = int(refine)
+        if self.refine and (forward_mask is None or senses is None):
+            raise ValueError("refining the command needs the forward case's mask and the plant's senses")
+        self.forward_mask = None if forward_mask is None else np.asarray(forward_mask, bool)
+        self.senses = senses
         self.last_input: np.ndarray | None = None
 
     def input_row(self, q_prev, v_prev, v_target) -> np.ndarray:
@@ -66,8 +100,36 @@ class ModelController:
         out = self.norm.denormalise(mean[0])
         return {"u_prev": out[layout.BLOCKS["u_prev"].slice], "u_t": out[layout.BLOCKS["u_t"].slice]}
 
+    def forward(self, q_prev, v_prev, u_prev: np.ndarray) -> np.ndarray:
+        """The model's forward prediction of v_t (px) for each row of commands u_prev (N x 4)."""
+        touch, sound = self.senses()
+        u_prev = np.atleast_2d(np.asarray(u_prev, float))
+        phys = np.full((len(u_prev), layout.DIM), np.nan)
+        phys[:, layout.BLOCKS["q_prev"].slice] = q_prev
+        phys[:, layout.BLOCKS["v_prev"].slice] = v_prev
+        phys[:, layout.BLOCKS["p_prev"].slice] = 1.0 if touch else -1.0
+        phys[:, layout.BLOCKS["s_prev"].slice] = sound
+        phys[:, layout.BLOCKS["u_prev"].slice] = u_prev
+        with np.errstate(invalid="ignore"):
+            rows = np.stack([layout.apply_mask(self.norm.normalise(r), self.forward_mask) for r in phys])
+        mean, _ = self.net(rows.astype(np.float32))
+        return self.norm.denormalise(mean)[:, layout.BLOCKS["v_t"].slice]
+
+    def refined(self, q_prev, v_prev, v_target, u: np.ndarray) -> np.ndarray:
+        """``refine`` damped Gauss-Newton steps on u that bring the forward model's v_t onto
+        the target (the Jacobian by finite differences of the model itself)."""
+        u = np.asarray(u, float).copy()
+        eye = np.eye(len(u))
+        for _ in range(self.refine):
+            pred = self.forward(q_prev, v_prev, np.vstack([u, u + self.REFINE_STEP * eye]))
+            jac = (pred[1:] - pred[0]).T / self.REFINE_STEP  # 4 px x 4 joints
+            u = u + np.linalg.solve(jac.T @ jac + self.REFINE_DAMPING * eye, jac.T @ (v_target - pred[0]))
+        return u
+
     def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):
         u = self.commands(obs.q, v_prev, v_target)
+        if self.refine:
+            u = {**u, "u_inverse": u["u_prev"], "u_prev": self.refined(obs.q, v_prev, v_target, u["u_prev"])}
         a, b, n = self.gain * u["u_prev"], self.gain * u["u_t"], self.controls
         if self.command == "u_prev":
             return (lambda c, q: a), None, u

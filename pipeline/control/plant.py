@@ -119,6 +119,13 @@ class Plant:
                     midi.append((ev.step / s.config.physics_rate - self.t0, ev))
         return first, midi
 
+    def senses(self, highest_note: int) -> tuple[bool, float]:
+        """Touch (the skin's binary signal) and sound (-1 silent, else the highest note sounding
+        / ``highest_note``, as the dataset's s: dataset.highest_note) now: the model's p and s."""
+        s = self.scene
+        sounding = [n for n, on in zip(s.piano.notes, s.piano.sounding) if on]
+        return bool(s.skin.read()["touch"]), (max(sounding) / highest_note if sounding else -1.0)
+
     def close(self) -> None:
         self.view.close()
         self.scene.close()

@@ -128,6 +128,50 @@ class Feed:
         return self.ctl.plan(obs, fed, seen)
 
 
+class Refine:
+    """The model's inverse refined by its own forward model (internal-model control): the
+    imitation case gives u; the previous_only case (q, v, touch, sound, u at t-1 -> v_t)
+    predicts where u takes the hand; Gauss-Newton steps on u (finite-difference Jacobian of
+    the model's forward prediction) bring the predicted v_t onto the target. Gain 1.0: the
+    command sent is the one the model predicts reaches the target."""
+
+    def __init__(self, ctl, plant, forward_mask, iterations=3, damping=1.0, box=False):
+        self.ctl, self.plant, self.mask = ctl, plant, np.asarray(forward_mask, bool)
+        self.box = plant.limits if box else None
+        self.period = plant.controls * plant.dt_control
+        self.name, self.gain = ctl.name, ctl.gain
+        self.iterations, self.damping = iterations, damping
+
+    def forward(self, q, v, u):
+        phys = np.full((len(u), layout.DIM), np.nan)
+        skin = self.plant.scene.skin.read()
+        sound = [n for n, on in zip(self.plant.scene.piano.notes, self.plant.scene.piano.sounding) if on]
+        phys[:, layout.BLOCKS["q_prev"].slice] = q
+        phys[:, layout.BLOCKS["v_prev"].slice] = v
+        phys[:, layout.BLOCKS["p_prev"].slice] = 1.0 if skin["touch"] else -1.0
+        phys[:, layout.BLOCKS["s_prev"].slice] = (max(sound) / 76.0) if sound else -1.0
+        phys[:, layout.BLOCKS["u_prev"].slice] = u
+        with np.errstate(invalid="ignore"):
+            rows = np.stack([layout.apply_mask(self.ctl.norm.normalise(r), self.mask) for r in phys])
+        mean, _ = self.ctl.net(rows.astype(np.float32))
+        return self.ctl.norm.denormalise(mean)[:, layout.BLOCKS["v_t"].slice]
+
+    def plan(self, obs, vt, seen):
+        profile, reason, info = self.ctl.plan(obs, vt, seen)
+        u = np.array(info["u_prev"], float)
+        eps = 0.5  # deg/s
+        for _ in range(self.iterations):
+            batch = np.vstack([u, u + eps * np.eye(len(u))])
+            pred = self.forward(obs.q, seen, batch)
+            jac = (pred[1:] - pred[0]).T / eps  # 4 px x 4 joints
+            err = vt - pred[0]
+            u = u + np.linalg.solve(jac.T @ jac + self.damping * np.eye(len(u)), jac.T @ err)
+            if self.box is not None:  # the command that ends the sample inside the joint box
+                u = np.clip(u, (self.box[:, 0] - obs.q) / self.period, (self.box[:, 1] - obs.q) / self.period)
+        info = dict(info, u_prev=u, u_inverse=np.array(info["u_prev"], float))
+        return (lambda c, q: u), None, info
+
+
 def run(a, controller_name: str, plan_wrap=None, repetitions: int = 1, runs_offset: int = 0):
     args = stage_args(a)
     s = I.configure(args)
@@ -154,7 +198,19 @@ def run(a, controller_name: str, plan_wrap=None, repetitions: int = 1, runs_offs
             ctl = make()
             if plan_wrap is not None:
                 ctl = plan_wrap(ctl, r, inp, s)
-            if getattr(a, "feed", "current") != "current":
+            if getattr(a, "feed", "current") == "refine" and a.box:  # the study's variant: projected into the box
+                from pipeline import params as P
+                from pipeline.models import check_model_params
+                fmask = P.load(a.params, check_model_params).cases["previous_only"].mask
+                ctl = Refine(ctl, plant, fmask, iterations=a.iterations, box=a.box)
+            elif getattr(a, "feed", "current") == "refine":  # the pipeline's: imitate.refine
+                from pipeline import params as P
+                from pipeline.control.loop import forward_case
+                from pipeline.models import check_model_params
+                ctl.refine = a.iterations
+                ctl.forward_mask = forward_case(P.load(a.params, check_model_params), a.iterations)
+                ctl.senses = lambda: plant.senses(76)
+            elif getattr(a, "feed", "current") != "current":
                 ctl = Feed(ctl, tgt.v, a.feed)
             steps = []
             obs = plant.place(tgt.start_q)
@@ -272,7 +328,9 @@ def main(argv=None) -> int:
     ap.add_argument("--others", default="data/processed/others/piano_human.parquet")
     ap.add_argument("--controller", default="model")
     ap.add_argument("--repetitions", type=int, default=1)
-    ap.add_argument("--feed", default="current", choices=["current", "next", "integral"])
+    ap.add_argument("--iterations", type=int, default=3)
+    ap.add_argument("--box", action="store_true")
+    ap.add_argument("--feed", default="current", choices=["current", "next", "integral", "refine"])
     ap.add_argument("--out", default="/tmp/piano/diag.npz")
     a = ap.parse_args(argv)
     t = time.perf_counter()

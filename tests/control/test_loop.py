@@ -4,6 +4,8 @@ the imitation case."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -273,3 +275,50 @@ def test_the_command_gain_scales_the_models_command(plant, small_model, command)
     assert np.any(np.abs(one(0, obs.q)) > 0.1)
     for c in (0, 5, 9):
         assert np.allclose(two(c, obs.q), 2.0 * one(c, obs.q))  # ... the command sent is scaled
+
+
+FORWARD = ["q_prev", "v_prev", "p_prev", "s_prev", "u_prev"]  # params.yaml's cases.previous_only
+
+
+def test_refining_brings_the_forward_models_prediction_onto_the_target(plant, small_model):
+    """imitate.refine: Gauss-Newton steps on the inverse's command with the model's own forward
+    case: the refined command's predicted v_t is nearer the target than the inverse's, and it is
+    the command sent (gain 1); refine 0 sends the inverse's command as it comes. (The small
+    model's forward case is poor: measured 26.1 -> 24.3 px; the steering model's, 4.9 -> 3.9 px,
+    takes minutes to train on a busy machine.)"""
+    _, net, norm, _ = small_model
+    mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
+    obs = plant.place(START)
+    target = obs.v + np.array([6.0, -6.0, 6.0, -6.0])
+    plain = ModelController(net, norm, mask, "u_prev", plant.controls)
+    sent0, _, u0 = plain.plan(obs, target, obs.v)
+    assert np.allclose(sent0(0, obs.q), u0["u_prev"]) and "u_inverse" not in u0
+    ctrl = ModelController(net, norm, mask, "u_prev", plant.controls, refine=3,
+                           forward_mask=layout.mask_of(FORWARD), senses=lambda: plant.senses(76))
+    sent, _, u = ctrl.plan(obs, target, obs.v)
+    assert np.allclose(u["u_inverse"], u0["u_prev"])  # the inverse's command, then refined
+    assert np.allclose(sent(0, obs.q), u["u_prev"]) and not np.allclose(u["u_prev"], u0["u_prev"])
+    before = np.linalg.norm(ctrl.forward(obs.q, obs.v, u0["u_prev"])[0] - target)
+    after = np.linalg.norm(ctrl.forward(obs.q, obs.v, u["u_prev"])[0] - target)
+    assert after < before - 1.0, (before, after)
+
+
+def test_refining_needs_a_forward_case_the_loop_can_fill():
+    from pipeline import params as P
+    from pipeline.control.loop import forward_case
+    prm = P.load("params.yaml")
+    assert forward_case(prm, 0) is None
+    assert np.array_equal(forward_case(prm, 3), layout.mask_of(FORWARD))
+    bad = dataclasses.replace(prm, cases={k: v for k, v in prm.cases.items() if k != "previous_only"})
+    with pytest.raises(ParamError, match="cases.previous_only"):
+        forward_case(bad, 3)
+    with pytest.raises(ValueError, match="forward"):
+        ModelController(None, None, layout.mask_of(["q_prev", "v_t", "v_prev"]), "u_prev", 10, refine=2)
+
+
+@pytest.mark.parametrize("value", [-1, 21, 1.5, "three"])
+def test_a_bad_refine_is_a_param_error_naming_it(value):
+    from pipeline.control.config import from_params
+    with pytest.raises(ParamError, match="imitate.refine"):
+        from_params({"imitate": {"refine": value}})
+    assert from_params({"imitate": {"refine": 3}}).refine == 3 and from_params({}).refine == 0
