@@ -198,6 +198,8 @@ def run(a, controller_name: str, plan_wrap=None, repetitions: int = 1, runs_offs
             ctl = make()
             if plan_wrap is not None:
                 ctl = plan_wrap(ctl, r, inp, s)
+            if getattr(a, "feed", "current") != "refine" and hasattr(ctl, "refine"):
+                ctl.refine = 0  # the paper's loop, whatever params.yaml's imitate.refine
             if getattr(a, "feed", "current") == "refine" and a.box:  # the study's variant: projected into the box
                 from pipeline import params as P
                 from pipeline.models import check_model_params
