@@ -161,7 +161,7 @@ imitate:
   segment_steps: 50       # control steps per segment, at babble.sample_rate
   command: u_prev         # the model's command sent: u_prev | u_t | ramp (docs/imitation.md: measured)
   command_gain: 1.0       # the model's command x this before it is sent; 1.0 = the paper's loop (a diagnosis knob, docs/imitation.md)
-  refine: 3               # Gauss-Newton steps refining the model's command with its own forward model (cases.previous_only); 0 = the paper's loop (docs/imitation.md "The piano")
+  refine: 0               # Gauss-Newton steps refining the model's command with its own forward model (cases.previous_only); 0 = the paper's loop; 3: piano 1.24 -> 0.94 %, babbling 0.226 -> 0.275 % (docs/imitation.md "The piano")
   compare_commands: false # true: also run the model with the other two commands on the babbling targets
   piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
   cartesian_point: end_effector  # the baseline's placed point: end_effector (iKin's palm frame, the paper's) | hand_centre (an oracle); the other runs beside as a reference
