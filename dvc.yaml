@@ -287,6 +287,7 @@ stages:
       - babble.far_plane
       - babble.keyboard_position
       - babble.touch_threshold
+      - dataset.highest_note  # imitate.refine: the forward model's sound scale
     outs:
       - reports/metrics/imitation.json
       - reports/imitation
