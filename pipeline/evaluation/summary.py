@@ -40,6 +40,7 @@ SCALE = {"q": ["range.q"], "v": ["range.v"], "p": ["share.touch"], "s": ["share.
          "prediction": ["range.v", "hold_mse_percent.v"], "imitation": ["range.v"]}
 BASELINE_NAMES = {"hold": "hold still", "constant_velocity": "constant velocity",
                   "damped_cv": "damped constant velocity (no model)",
+                  "cartesian_calibrated": "calibrated Cartesian controller",
                   "cartesian": "Cartesian controller", "cartesian_hand_centre": "hand-centre oracle"}
 
 
@@ -398,8 +399,10 @@ def markdown(table: list[dict]) -> str:
              "controller and the hand-centre oracle); a row that loses to one in every seed says so, one "
              "whose seeds fall on both sides says \"inside the spread\". \"at or below the "
              "paper's\" is a verdict only where the babbling's statistics that set the row's scale "
-             "(`reports/metrics/babbling.json`) are within tolerance of the real robot's; elsewhere "
-             "\"different scale\".", "",
+             "(`reports/metrics/babbling.json`) are within tolerance of the real robot's and were not "
+             "themselves a target of the simulator's tuning (\"not judged\" otherwise: every one of them "
+             "was, `tuned_by`), and only where every seed agrees. The last column is the same code on the "
+             "authors' real data, the like-for-like comparison with the paper.", "",
              "| task | measure | paper | ours | ours, in units | baselines (MSE%) | against the baselines "
              "| at or below the paper's | the same code on the robot's data (sim / real) |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -420,8 +423,12 @@ def markdown(table: list[dict]) -> str:
               for r in comparable)
     losing = [r for r in scored if r.get("loses_to")]
     not_run = sum(r["ours"] is None for r in table)
-    lines += ["", f"At or below the paper's: {met} of {len(comparable)} cells of the model on the paper's scale "
-                  f"({len(scored) - len(comparable)} on a different or unchecked scale; {not_run} not run). "
+    tuned = sum(r["paper_verdict"] == "not judged (tuned scale)" for r in scored)
+    inside = sum(r["paper_verdict"] == "inside the spread" for r in scored)
+    lines += ["", f"At or below the paper's: {met} of {len(comparable)} cells of the model judged against it "
+                  f"({tuned} not judged: their scale statistics were tuned to the robot's; {inside} inside the "
+                  f"spread; {len(scored) - len(comparable) - tuned - inside} on a different or unchecked scale; "
+                  f"{not_run} not run). "
                   f"Losing to a simple baseline: {len(losing)} of {len(scored)}"
                   + (" (" + "; ".join(f"{r['task']}, {r['measure']}" for r in losing) + ")" if losing else "") + "."]
     paired = [r for r in scored if r.get("sim_to_real") is not None]

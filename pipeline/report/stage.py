@@ -183,8 +183,12 @@ INTRO = ["# Results: Zambelli, Cully, Demiris 2019 reproduced", "",
          "below is read from the metrics files named beside it; the paper's numbers sit beside ours. MSE% is the "
          "paper's error unit: the mean squared error on the [-1, 1] scale divided by 4, times 100. A verdict "
          "against the paper (at or below / above) names its reference and is given only like for like: on the "
-         "real-data study, or on a simulated statistic whose scale is checked against the robot's; elsewhere "
-         "ours and the paper's stand side by side (\"different scale\")."]
+         "real-data study first below, the same code on the authors' own recordings. The rest of the page is a "
+         "simulated iCub, easier than the real one (the summary's last column: the same code's error on the twin "
+         "against on the robot's data, under 1 in most cells): its cells stand beside the paper's, not judged "
+         "against them, because every statistic that sets their scale was a target of the simulator's tuning "
+         "(`reports/metrics/babbling.json`, `tuned_by`). Every simulated figure is the median over three seeds "
+         "with its range [min-max]; a verdict against a baseline holds in every seed, else \"inside the spread\"."]
 
 
 @dataclass
