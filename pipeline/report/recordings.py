@@ -76,17 +76,23 @@ def recording_id(kind: str, inputs: dict, params) -> str:
 
 def save(path, blueprint, fill, kind: str, recording_id: str) -> dict:
     """Write a recording: ``fill(rec)`` logs into it; saved atomically with ``blueprint``.
-    Returns {path, bytes, recording_id}."""
+    Returns {path, bytes, recording_id}. The recording is built in memory and its bytes are
+    written by this process, not by rerun's file sink, whose writer thread waits forever on a
+    write that fails (a full disk): here a failed write is an OSError the atomic writer names."""
     path = Path(path)
+    rec = rr.RecordingStream(application_id(kind), recording_id=recording_id)
+    rec.set_log_time_enabled(False)  # content depends on the inputs only, not the clock
+    memory = rec.memory_recording()
+    try:
+        rec.send_blueprint(blueprint, make_active=False, make_default=True)
+        fill(rec)
+        rec.flush()
+        data = memory.drain_as_bytes()
+    finally:
+        rec.disconnect()
     with atomic_path(path) as tmp:
-        rec = rr.RecordingStream(application_id(kind), recording_id=recording_id)
-        rec.set_log_time_enabled(False)  # content depends on the inputs only, not the clock
-        rec.save(tmp, default_blueprint=blueprint)
-        try:
-            fill(rec)
-        finally:
-            rec.flush()
-            rec.disconnect()
+        with open(tmp, "wb") as f:
+            f.write(data)
     return {"path": str(path), "bytes": path.stat().st_size, "recording_id": recording_id}
 
 
