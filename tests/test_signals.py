@@ -61,7 +61,7 @@ def inputs(tmp_path_factory):
     d = tmp_path_factory.mktemp("signals")
     short = d / "short.mcap"
     capture_to(from_dict({"samples": 12, "seed": 7}), short)
-    _long_mcap(short, d / "long.mcap", 25)
+    _long_mcap(short, d / "long.mcap", 100)  # 1200 frames: seconds of tracking on an idle machine, so the signal lands mid-work
     rows = synthetic_rows(400)
     masks = {k: layout.mask_of(v["present"]) for k, v in paper_cases().items()}
     tables.write_augmented(d / "train.parquet", *augment(rows, masks))

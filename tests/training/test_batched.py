@@ -1,6 +1,7 @@
 import logging
 
 import numpy as np
+import yaml
 import pytest
 import torch
 
