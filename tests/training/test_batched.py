@@ -164,7 +164,9 @@ def test_the_stage_batched_or_not_writes_the_same_weights_on_folds(tmp_path):
     weights = {}
     for batch in (True, False):
         p = tmp_path / f"batch_{batch}.yaml"
-        p.write_text(params.read_text().replace("jobs: 1", f"jobs: 1\n  batch_seeds: {str(batch).lower()}"))
+        d = yaml.safe_load(params.read_text())
+        d["train"]["batch_seeds"] = batch
+        p.write_text(yaml.safe_dump(d))
         assert main(["train", "--params", str(p), "--splits", str(tmp_path / "data" / "splits"), "--out-dir",
                      str(tmp_path / f"m_{batch}"), "--live-dir", str(tmp_path / f"live_{batch}")]) == 0
         found = sorted((tmp_path / f"m_{batch}").rglob("*.pt"))
