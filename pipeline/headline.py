@@ -78,9 +78,7 @@ def _range(values) -> dict | None:
 def _spread_at(doc: dict, path: str) -> dict | None:
     """min and max over seeds of the number at ``path`` (a/b/c) of a stage's metrics, from its
     ``spread`` block; None for one seed."""
-    node = doc.get("spread")
-    for part in path.split("/"):
-        node = node.get(part) if isinstance(node, dict) else None
+    node = S.at(doc.get("spread"), path)
     if not isinstance(node, dict) or node.get("n", 0) < 2:
         return None
     return {"min": _r(node["min"]), "max": _r(node["max"])}

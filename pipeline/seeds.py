@@ -24,6 +24,21 @@ def _number(x) -> bool:
     return isinstance(x, Real) and not isinstance(x, bool)
 
 
+def at(node, path: str):
+    """The value at ``path`` ("a/b/c") of nested dicts, None where some key is missing."""
+    for part in path.split("/"):
+        node = node.get(part) if isinstance(node, dict) else None
+    return node
+
+
+def per_seed(doc: dict, path: str) -> list:
+    """The value at ``path`` in each seed's figures of a stage's metrics (``per_seed`` keyed
+    by ``seeds``), or the one value of a document without seeds."""
+    if isinstance(doc.get("per_seed"), dict) and doc.get("seeds"):
+        return [at(doc["per_seed"].get(str(k), {}), path) for k in doc["seeds"]]
+    return [at(doc, path)]
+
+
 def spread(values) -> dict:
     """median, min, max (and q1, q3 from MIN_FOR_QUARTILES values on) and n, of the finite values."""
     v = np.asarray([float(x) for x in values if x is not None], dtype=np.float64)

@@ -74,21 +74,7 @@ def _baselines(block: dict | None, doc: dict | None = None, path: str = "") -> d
     return out
 
 
-def per_seed(doc: dict, path: str) -> list:
-    """The value at ``path`` (a/b/c) in each seed's figures of a stage's metrics (``per_seed``
-    keyed by ``seeds``), or the one value of a document without seeds."""
-    if isinstance(doc.get("per_seed"), dict) and doc.get("seeds"):
-        out = []
-        for k in doc["seeds"]:
-            node = doc["per_seed"].get(str(k), {})
-            for part in path.split("/"):
-                node = node.get(part) if isinstance(node, dict) else None
-            out.append(node)
-        return out
-    node = doc
-    for part in path.split("/"):
-        node = node.get(part) if isinstance(node, dict) else None
-    return [node]
+per_seed = S.per_seed  # each seed's value at a path of a stage's metrics
 
 
 TUNED = "tuned"  # the statistics that set the row's scale were tuned to the robot's: no evidence
