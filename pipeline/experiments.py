@@ -57,11 +57,12 @@ def rows_of(shown: list) -> list[dict]:
         metrics = {}
         for file, block in (data.get("metrics") or {}).items():
             metrics[file] = flatten((block or {}).get("data"))
-        out.append({"name": name, "rev": (entry.get("rev") or "")[:7], "params": params, "metrics": metrics,
+        rev = entry.get("rev") or ""
+        out.append({"name": name, "rev": rev[:7] if re.fullmatch(r"[0-9a-f]{40}", rev) else rev, "params": params, "metrics": metrics,
                     "error": (entry.get("error") or {}).get("msg")})
 
     for commit in shown:
-        add(commit, commit.get("name") or commit.get("rev", "")[:7])
+        add(commit, commit.get("name") or commit.get("rev", ""))
         for exp in commit.get("experiments") or []:
             for rev in exp.get("revs") or []:
                 add(rev, rev.get("name") or exp.get("name") or rev.get("rev", "")[:7])
