@@ -149,6 +149,9 @@ train:
   input_noise_cases: {}  # per case, its own jitter (case: std), else input_noise
   input_dropout: 0.0     # share of observed inputs set to 0 per row
   threads: 1             # torch threads per training process
+  executor: local        # or ray: the same trainings as Ray tasks, here or on a cluster (docs/scale.md)
+  ray:
+    address:             # empty: a local Ray for the run; auto or <head>:6379: join that cluster
   kl:
     schedule: constant   # the paper: beta = 0; the authors' code: linear, start 1, end 0, epochs 1000
     start: 0.0

@@ -137,6 +137,13 @@ class KLWeight:
 
 
 @dataclass(frozen=True)
+class RayCluster:
+    # null: a local Ray started for the run (train.jobs CPUs) and stopped after; else the
+    # cluster to join: "auto" (this machine's running cluster) or "ray://<head>:10001"
+    address: str | None = None
+
+
+@dataclass(frozen=True)
 class Train:
     seeds: tuple[int, ...] = (0,)
     jobs: int = 1  # processes training at once
@@ -160,6 +167,10 @@ class Train:
     kl: KLWeight = field(default_factory=KLWeight)
     eval_every: int = 50  # epochs between held-out scores in dvclive
     threads: int = 1  # torch threads per process
+    # where the trainings run: local (train.jobs processes here) or ray (Ray tasks, the same
+    # checkpoints bit for bit: pipeline/training/remote.py, docs/scale.md)
+    executor: str = "local"
+    ray: RayCluster = field(default_factory=RayCluster)
 
 
 @dataclass(frozen=True)
@@ -282,6 +293,7 @@ def load(path, check_model: typing.Callable[[dict, str], None] | None = None) ->
     require(len(set(t.seeds)) == len(t.seeds), "train.seeds", "seeds must be distinct", path)
     require(t.jobs >= 1, "train.jobs", "expected an integer >= 1", path)
     require(t.threads >= 1, "train.threads", "expected an integer >= 1", path)
+    require(t.executor in ("local", "ray"), "train.executor", f"expected 'local' or 'ray', got {t.executor!r}", path)
     require(t.eval_every >= 1, "train.eval_every", "expected an integer >= 1", path)
     require(t.kl.schedule in ("constant", "linear"), "train.kl.schedule", "expected 'constant' or 'linear'", path)
     require(t.kl.start >= 0 and t.kl.end >= 0, "train.kl", "weights must be >= 0", path)

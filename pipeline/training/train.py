@@ -216,14 +216,19 @@ def run(args) -> int:
         if why and len(todo) > 1:
             log.info("one training per task: %s", why)
     jobs = min(prm.train.jobs, len(tasks))
-    log.info("%d training(s) on %d process(es)", len(todo), jobs)
+    log.info("%d training(s) on %d %s", len(todo), jobs,
+             "Ray CPU(s) at most" if prm.train.executor == "ray" else "process(es)")
     ctx = mp.get_context("spawn")
     counter = ctx.Value("l", 0)
     total = prm.train.epochs * len(todo)
     t0 = time.perf_counter()
     results = []
     with tqdm(total=total, desc="train (epochs, all seeds)", unit="ep") as bar:
-        if jobs == 1:
+        if prm.train.executor == "ray":
+            from pipeline.training import remote
+
+            results = remote.run(fn, tasks, prm, labels, on_done=bar.update)
+        elif jobs == 1:
             _init_worker(counter)
             for task in tasks:
                 results.append(fn(*task))

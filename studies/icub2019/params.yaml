@@ -98,6 +98,9 @@ train:
     schedule: constant   # the paper: beta = 0; the authors' code: linear, start 1, end 0, epochs 1000
     start: 0.0
   eval_every: 50
+  executor: local        # or ray (docs/scale.md)
+  ray:
+    address:             # empty: a local Ray for the run; auto or <head>:6379: join that cluster
 
 evaluate:
   window:                # rows 100-1099 of a sequential test file, the authors' window
