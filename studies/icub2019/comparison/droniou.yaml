@@ -39,6 +39,9 @@ train:
     schedule: constant
     start: 0.0
   eval_every: 400   # held-out scores in dvclive at the end only
+  executor: local   # or ray (docs/scale.md)
+  ray:
+    address:
 
 evaluate:
   window: [100, 1100]
