@@ -53,18 +53,24 @@ def commands_of(cmd) -> list[str]:
     return out
 
 
+# the DVC projects of the repository: the main one and the studies that are their own project
+# (`dvc init --subdir`), whose stages the main project does not list
+PROJECTS = sorted(p.parent.parent for p in ROOT.glob("**/.dvc/config") if ".venv" not in p.parts)
+
+
 def stages():
     from dvc.repo import Repo
 
-    with Repo(str(ROOT)) as repo:
-        found = []
-        for stage in repo.index.stages:
-            if not getattr(stage, "cmd", None):
-                continue
-            deps = [Path(d.fs_path).resolve() for d in stage.deps]
-            found.append((f"{Path(stage.path).relative_to(ROOT)}:{stage.addressing.split(':')[-1]}",
-                          stage.cmd, deps))
-        return found
+    found = []
+    for project in PROJECTS:
+        with Repo(str(project)) as repo:
+            for stage in repo.index.stages:
+                if not getattr(stage, "cmd", None):
+                    continue
+                deps = [Path(d.fs_path).resolve() for d in stage.deps]
+                found.append((f"{Path(stage.path).relative_to(ROOT)}:{stage.addressing.split(':')[-1]}",
+                              stage.cmd, deps))
+    return found
 
 
 STAGES = stages()
@@ -74,6 +80,7 @@ def test_every_dvc_file_is_read():
     read = {name.split(":")[0] for name, _, _ in STAGES}
     assert {str(p) for p in DVC_FILES} <= read
     assert len(STAGES) > 20
+    assert ROOT in PROJECTS and len(PROJECTS) > 1
 
 
 def test_closure_follows_lazy_imports(tmp_path):

@@ -4,8 +4,11 @@
 # (../../params.yaml: dataset; frames from the pipeline's `track` stage). Two training tables:
 # `complete` (the complete case only: vae, droniou, ffnets, ffnets_mean) and `augmented` (the
 # four cases of Table 1). The schedule (seeds, epochs) is params.yaml: comparison.
-# The main pipeline (../../dvc.yaml) runs the same stages with its own cheap schedule.
-# Run: ./run.sh (dvc repro, with the total wall time printed).
+# This folder is its own DVC project (`dvc init --subdir`: its .dvc/), so the main project's
+# `dvc status`, `dvc checkout` and `dvc metrics` do not list these stages, which the main
+# `dvc repro` does not run. What it reads from the main project (the frames, the params, the
+# recipes, the pipeline's code) are plain file deps here. Run: ./run.sh (the main project's
+# babble and track first, then dvc repro here, with the total wall time printed).
 vars:
   - models:
       mvae: {data: augmented}

@@ -4,7 +4,12 @@
 # per model (<model>.yaml); each reads its data section from ../params.yaml. A model trained on
 # the complete case only takes that case's rows of the four-case tables. The MVAE itself is
 # the study's own train / evaluate stages, read here through its metrics.
-# Run: ./run.sh (dvc repro, with the total wall time printed).
+# This folder is its own DVC project (`dvc init --subdir`: its .dvc/), so the main project's
+# `dvc status`, `dvc checkout` and `dvc metrics` do not list these stages, which the main
+# `dvc repro` does not run (ten trainings of eight models: about 25 minutes of both cores).
+# What it reads from the main project (the study's splits and metrics, the pipeline's code) are
+# plain file deps here. Run: ./run.sh (the study's stages in the main project first, then
+# dvc repro here, with the total wall time printed).
 vars:
   - models: [vae, vae_aug, droniou, droniou_aug, ffnets, ffnets_mean, poe, mopoe]
 
@@ -106,10 +111,11 @@ stages:
       - ../../../pipeline/errors.py
       - ../../../pipeline/metrics.py
       - ../../../pipeline/paper.py
-    metrics:
+    # ../reports is the study's folder (outside this project, where the report reads it): a plain
+    # output, since DVC reads metrics only inside its own project
+    outs:
       - ../reports/comparison.json:
           cache: false
-    outs:
       - ../reports/comparison.md:
           cache: false
       - ../reports/comparison.svg:
