@@ -28,9 +28,9 @@ stages:
       - pipeline/capture/reading.py
       - pipeline/paper.py
     outs:
-      # the twin's statistics beside the real robot's: read by summarise and the report
-      - reports/metrics/babbling.json:
-          cache: false
+      # the twin's statistics beside the real robot's: read by summarise and the report (cached:
+      # git ignores reports/, so only the cache brings it back on `dvc checkout` / `dvc pull`)
+      - reports/metrics/babbling.json
   observe:
     cmd: python -m pipeline observe --params params.yaml --babbling data/raw/babbling.mcap --out-dir data/raw/others
     deps:

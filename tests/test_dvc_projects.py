@@ -47,3 +47,19 @@ def test_every_metrics_file_lies_inside_its_project():
                         assert project.resolve() in path.parents, (
                             f"{Path(stage.path).relative_to(ROOT)}:{stage.name}: metrics file {path} lies "
                             f"outside its DVC project {project}: declare it as a plain output (cache: false)")
+
+
+def test_every_uncached_output_of_the_main_project_is_kept_by_git():
+    # an output with `cache: false` that git ignores is in neither place: `dvc checkout` and
+    # `dvc pull` cannot bring it back, and `dvc status` lists it as deleted on every other clone
+    import subprocess
+
+    from dvc.repo import Repo
+
+    with Repo(str(ROOT)) as repo:
+        uncached = sorted({Path(out.fs_path).resolve().relative_to(ROOT.resolve()).as_posix()
+                           for stage in repo.index.stages for out in stage.outs if not out.use_cache})
+    assert uncached, "the headline metrics are kept in git (cache: false)"
+    res = subprocess.run(["git", "check-ignore", "--no-index", *uncached], cwd=ROOT, capture_output=True, text=True)
+    ignored = res.stdout.split()
+    assert not ignored, f"outputs with cache: false that git ignores (cache them instead): {ignored}"

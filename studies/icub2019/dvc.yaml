@@ -30,8 +30,7 @@ stages:
       - cases
     outs:
       - data/splits
-      - data/prepare.json:
-          cache: false
+      - data/prepare.json
   train:
     cmd: python -m pipeline train --params params.yaml --splits data/splits --out-dir models --live-dir dvclive
     deps:
@@ -53,8 +52,7 @@ stages:
       - cases
     outs:
       - models
-      - dvclive:
-          cache: false
+      - dvclive
   evaluate:
     cmd: >-
       python -m pipeline evaluate --params params.yaml --splits data/splits --models models
@@ -80,11 +78,11 @@ stages:
     params:
       - evaluate
       - cases
+    # cached, as every output git ignores (data/, dvclive/, models/, reports/ here), so that
+    # `dvc checkout` and `dvc pull` bring them back; only the git-kept metrics.json is not
     outs:
-      - reports/metrics.json:
-          cache: false
-      - reports/table.md:
-          cache: false
+      - reports/metrics.json
+      - reports/table.md
     metrics:
       # the headline cells, small and kept in git, so that `dvc exp show` compares experiments
       - metrics.json:
