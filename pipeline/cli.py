@@ -111,3 +111,27 @@ class Terminated(KeyboardInterrupt):
 
 def _terminate(signum, frame):
     raise Terminated()
+
+
+def exit_process(code: int):
+    """End ``python -m pipeline`` with ``code``. After SIGINT or SIGTERM (130, 143) the stage has
+    already stopped its workers, removed its temporary files and put its outputs back, and the
+    process ends without the interpreter's teardown: measured on train, its workers were gone
+    0.02-0.2 s after the signal and the process 0.5 s (idle) to 2.5 s (a busy machine) later, all
+    of it a garbage collection of torch's objects and every module (benchmarks/signal_stop.py).
+    The exit handlers still run (logging flushed; multiprocessing's finalizers: semaphores
+    unlinked, the resource tracker told), then the streams are flushed."""
+    if code not in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        sys.exit(code)
+    import atexit
+    import os
+
+    try:
+        atexit._run_exitfuncs()
+    finally:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(code)
