@@ -11,6 +11,7 @@ import importlib
 import json
 import errno
 import logging
+import os
 import signal
 import sys
 import threading
@@ -79,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.getLogger("pipeline").info("%s on %s", name, json.dumps(versions(), sort_keys=True))
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None  # unwinds as Ctrl-C does
+    watching = _end_with_dvc() if main_thread and os.environ.get("DVC_STAGE") else None
     try:
         outputs.check(name, args)  # a folder in the way fails now, not after the work
         with io.transaction():  # all or nothing: a stage that fails leaves every output as it was
@@ -100,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {io.describe(exc)}", file=sys.stderr)
         return 2
     finally:
+        if watching is not None:
+            watching.set()
         if main_thread:
             signal.signal(signal.SIGTERM, previous)
 
@@ -113,6 +117,28 @@ def _terminate(signum, frame):
     raise Terminated()
 
 
+_WATCH_SECONDS = 0.5
+
+
+def _end_with_dvc() -> threading.Event:
+    """A stage run by DVC (``DVC_STAGE`` set, by ``dvc repro`` and ``dvc exp run``) ends with
+    the DVC process that runs it: when that parent is gone (``dvc queue kill --force`` sends
+    SIGKILL to it alone, then the queue deletes the experiment's folder), the stage gets SIGTERM
+    and unwinds as it does on SIGTERM (workers stopped, temporary files removed, exit 143)
+    instead of running on as an orphan. A stage typed by hand (no ``DVC_STAGE``) outlives its
+    shell as any command does (``nohup``). Set the returned event to stop watching."""
+    parent, done = os.getppid(), threading.Event()
+
+    def watch():
+        while not done.wait(_WATCH_SECONDS):
+            if os.getppid() != parent:
+                os.kill(os.getpid(), signal.SIGTERM)
+                return
+
+    threading.Thread(target=watch, name="dvc-watch", daemon=True).start()
+    return done
+
+
 def exit_process(code: int):
     """End ``python -m pipeline`` with ``code``. After SIGINT or SIGTERM (130, 143) the stage has
     already stopped its workers, removed its temporary files and put its outputs back, and the
@@ -124,7 +150,6 @@ def exit_process(code: int):
     if code not in (128 + signal.SIGINT, 128 + signal.SIGTERM):
         sys.exit(code)
     import atexit
-    import os
 
     try:
         atexit._run_exitfuncs()

@@ -125,3 +125,51 @@ def test_a_signal_stops_the_stage_and_its_workers_and_leaves_nothing(stage, sig,
         rerun = subprocess.run([sys.executable, "-m", "pipeline", *_argv(stage, inputs, "short", out)], cwd=ROOT,
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=300)
         assert rerun.returncode == 0, rerun.stderr[-2000:]
+
+
+# Run as a child of the test: a subreaper (orphans come to it) that starts the stage through a
+# middle process standing for DVC (DVC_STAGE set), SIGKILLs the middle once the stage's workers
+# run (as `dvc queue kill --force` does to `dvc exp exec-run`), then waits for the orphaned stage.
+_REAPER = r"""
+import ctypes, json, os, signal, subprocess, sys, time
+sys.path.insert(0, os.getcwd())
+from tests.test_reliability import _children
+ctypes.CDLL(None, use_errno=True).prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER
+workers, argv = int(sys.argv[1]), sys.argv[2:]
+middle = subprocess.Popen([sys.executable, "-c", "import subprocess, sys; subprocess.run(sys.argv[1:])", *argv],
+                          env={**os.environ, "DVC_STAGE": "train"}, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+stage, seen, deadline = None, set(), time.time() + 120
+while time.time() < deadline and len(seen) < workers:
+    stage = stage or next(iter(_children(middle.pid)), None)
+    seen = _children(stage) if stage else set()
+    time.sleep(0.05)
+time.sleep(0.5)
+seen |= _children(stage)
+middle.kill()
+middle.wait()
+code, deadline = None, time.time() + 20
+while code is None and time.time() < deadline:
+    pid, status = os.waitpid(stage, os.WNOHANG)
+    code = os.waitstatus_to_exitcode(status) if pid else None
+    time.sleep(0.05)
+if code is None:  # still running: the test fails, and leaves no process behind
+    os.kill(stage, signal.SIGKILL)
+    os.waitpid(stage, 0)
+print(json.dumps({"stage": stage, "workers": sorted(seen), "code": code}))
+"""
+
+
+def test_a_stage_run_by_dvc_ends_when_dvc_is_killed(inputs, tmp_path):
+    """``dvc queue kill --force`` SIGKILLs the DVC process that runs the stage, not the stage:
+    the stage sees its parent gone, unwinds as on SIGTERM (exit 143), stops its workers and
+    leaves nothing, instead of running on as an orphan."""
+    out = tmp_path / "out"
+    run = subprocess.run([sys.executable, "-c", _REAPER, str(WORKERS["train"]), sys.executable, "-m", "pipeline",
+                          *_argv("train", inputs, "long", out)], cwd=ROOT, capture_output=True, text=True, timeout=240)
+    assert run.returncode == 0, run.stderr[-2000:]
+    got = __import__("json").loads(run.stdout.strip().splitlines()[-1])
+    assert len(got["workers"]) >= WORKERS["train"], got
+    assert got["code"] == 128 + signal.SIGTERM, got
+    assert not [p for p in got["workers"] if _alive(p)], "a worker outlived the stage"
+    left = sorted(p for p in out.rglob("*") if p.is_file()) if out.exists() else []
+    assert not left, f"left behind: {left}"
