@@ -67,10 +67,11 @@ def inputs(tmp_path_factory):
     tables.write_augmented(d / "train.parquet", *augment(rows, masks))
     tables.write_complete(d / "test.parquet", rows[:100])
     base = yaml.safe_load((ROOT / "params.yaml").read_text())
-    for name, babble_samples, epochs in (("long", 2000, 100_000), ("short", 12, 2)):
+    # the rerun ("short") trains in one process: spawning two workers that import torch took 10 s of it
+    for name, babble_samples, epochs, jobs in (("long", 2000, 100_000, 2), ("short", 12, 2, 1)):
         p = {**base, "babble": {**base["babble"], "samples": babble_samples, "seed": 7, "parallel_render": True},
              "track": {**base["track"], "workers": 2, "point": "centroid"},
-             "train": {**base["train"], "epochs": epochs, "eval_every": 1, "seeds": [0, 1], "jobs": 2}}
+             "train": {**base["train"], "epochs": epochs, "eval_every": 1, "seeds": [0, 1], "jobs": jobs}}
         (d / f"{name}.yaml").write_text(yaml.safe_dump(p, sort_keys=False))
     return d
 
@@ -78,7 +79,7 @@ def inputs(tmp_path_factory):
 def _argv(stage: str, d: Path, params: str, out: Path) -> list[str]:
     p = str(d / f"{params}.yaml")
     return {"babble": ["babble", "--params", p, "--out", str(out / "babbling.mcap")],
-            "track": ["track", "--params", p, "--input", str(d / "long.mcap"), "--frames", str(out / "frames.parquet"),
+            "track": ["track", "--params", p, "--input", str(d / f"{params}.mcap"), "--frames", str(out / "frames.parquet"),
                       "--meta-dir", str(out / "meta"), "--metrics", str(out / "tracking.json")],
             "train": ["train", "--params", p, "--train", str(d / "train.parquet"), "--test", str(d / "test.parquet"),
                       "--out-dir", str(out / "models"), "--live-dir", str(out.parent / f"live-{out.name}")]}[stage]
@@ -112,6 +113,8 @@ def test_a_signal_stops_the_stage_and_its_workers_and_leaves_nothing(stage, sig,
         assert not [p for p in seen if _alive(p)], "a worker outlived the stage"
         assert parent.returncode == 128 + sig, err[-2000:]
         assert "Traceback" not in err, err[-3000:]
+        said = "interrupted (SIGINT)" if sig == signal.SIGINT else "terminated (SIGTERM)"
+        assert said in err, err[-2000:]  # the stage's one line, flushed before the fast exit
         left = sorted(p for p in out.rglob("*") if p.is_file()) if out.exists() else []
         assert not left, f"left behind: {left}"
     finally:
@@ -121,7 +124,7 @@ def test_a_signal_stops_the_stage_and_its_workers_and_leaves_nothing(stage, sig,
                 import os
 
                 os.kill(p, signal.SIGKILL)
-    if sig == signal.SIGTERM:  # a rerun succeeds (on the short inputs: the long ones are for the signal)
+    if sig == signal.SIGTERM:  # a rerun succeeds (on the short inputs, 12 frames: the long ones are for the signal)
         rerun = subprocess.run([sys.executable, "-m", "pipeline", *_argv(stage, inputs, "short", out)], cwd=ROOT,
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=300)
         assert rerun.returncode == 0, rerun.stderr[-2000:]

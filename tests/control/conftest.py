@@ -11,26 +11,30 @@ STEER_SAMPLES samples in the real scene (Babbler + clip_to_limits, as pipeline/c
 does, but not rendered: v is the exact projection of the hand centre in both eyes, the tracker's
 target; the tests are about the control loop, not the tracker), the dataset's pairs and
 normalisation, the augmentation with params.yaml's training cases, params.yaml's model and train
-recipe with a shorter, faster schedule (STEER_TRAIN). Measured: ~15 s of babbling and ~30 s of
-training on one thread (2 shared cores).
+recipe with a shorter, faster schedule (STEER_TRAIN). Measured (load 2.5, one thread): 16 s of
+babbling and ~55 s of training; it is built in a process of its own started when the tests are
+collected (tests/control/steering.py), beside the rest of the suite.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
-from pipeline import layout, params as P
+from pipeline import layout
 from pipeline.capture.babbling import Babbler, clip_to_limits
 from pipeline.capture.config import from_dict as babble_from_dict
 from pipeline.capture.record import scene_config
 from pipeline.control.config import ImitateConfig
 from pipeline.control.plant import Plant
-from pipeline.dataset.build import config_from, pairs
 from pipeline.dataset.normalisation import Normalisation
 from pipeline.dataset.prepare import augment
 from pipeline.models import build_model
@@ -135,18 +139,53 @@ def physics_babble(babble, eyes, samples: int, highest_note: int) -> dict:
     return {k: np.asarray(v, dtype=float) for k, v in out.items()}
 
 
+def pytest_collection_modifyitems(session, config, items):
+    """The tests that use steering_model run last: the longest the background build overlaps."""
+    late = [i for i in items if "steering_model" in getattr(i, "fixturenames", ())]
+    if late:
+        ids = {id(i) for i in late}
+        items[:] = [i for i in items if id(i) not in ids] + late
+
+
+def pytest_collection_finish(session):
+    """A session that will use steering_model starts building it now, in a process of its own
+    (tests/control/steering.py): it runs on the core the rest of the suite leaves idle."""
+    if any("steering_model" in getattr(item, "fixturenames", ()) for item in session.items):
+        out = Path(tempfile.mkdtemp(prefix="steering-"))
+        proc = subprocess.Popen([sys.executable, "-m", "tests.control.steering", str(out)], cwd=ROOT,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        _BACKGROUND["steering"] = (proc, out)
+
+
+def pytest_sessionfinish(session):
+    if "steering" in _BACKGROUND:
+        proc, out = _BACKGROUND.pop("steering")
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait()
+        proc.stderr.close()
+        shutil.rmtree(out, ignore_errors=True)
+
+
+_BACKGROUND: dict = {}
+
+
 @pytest.fixture(scope="session")
 def steering_model(plant, babble):
     """(frozen net, Normalisation) of an MVAE that steers: params.yaml's model, cases and train
-    recipe (STEER_TRAIN's schedule) on a physics-only babbling of STEER_SAMPLES samples."""
-    prm = P.load(ROOT / "params.yaml")
-    sig = physics_babble(babble, plant.eyes, STEER_SAMPLES, config_from(prm).highest_note)
-    y = pairs(sig, np.arange(1, STEER_SAMPLES))
-    assert np.all(np.isfinite(y))
-    norm = Normalisation.fit(y)
-    inputs, targets, _ = augment(norm.normalise(y), {n: prm.case_masks[n] for n in prm.train_cases})
-    model = build_model(prm.model, prm.source, seed=0)
-    fit(model, inputs, targets, dataclasses.replace(prm.train, **STEER_TRAIN), seed=0)
+    recipe (STEER_TRAIN's schedule) on a physics-only babbling of STEER_SAMPLES samples; built
+    by the background process when the session started one, else here."""
+    from tests.control import steering
+
+    if "steering" in _BACKGROUND:
+        proc, out = _BACKGROUND["steering"]
+        err = proc.stderr.read()
+        if proc.wait() == 0 and (out / steering.MODEL).exists():
+            model, norm = steering.load(out)
+            return NumpyModel(model, frozen=True), norm
+        warnings.warn(f"the steering model's background build failed (exit {proc.returncode}): "
+                      f"building it here\n{err[-2000:]}")
+    model, norm = steering.build(babble, plant.eyes)
     return NumpyModel(model, frozen=True), norm
 
 
