@@ -57,8 +57,13 @@ def load(out: Path):
 
 
 def main(out: str) -> None:
+    import os
+
     import torch
 
+    from pipeline.workers import die_with_parent
+
+    die_with_parent(os.getppid())  # a test session killed leaves no build behind
     from pipeline.control.plant import Plant
     from pipeline.perception.config import TrackConfig
     from tests.control.conftest import babble
