@@ -125,15 +125,16 @@ stages:
       - cases
     outs:
       - data/processed/train.parquet
+      - data/processed/validation.parquet
       - data/processed/test.parquet
       - data/processed/normalisation.json
   train:
-    cmd: python -m pipeline train --params params.yaml --train data/processed/train.parquet --test data/processed/test.parquet --out-dir models/mvae --live-dir dvclive
+    cmd: python -m pipeline train --params params.yaml --train data/processed/train.parquet --validation data/processed/validation.parquet --out-dir models/mvae --live-dir dvclive
     deps:
       - pipeline/dataset/frames.py
       - pipeline/workers.py
       - data/processed/train.parquet
-      - data/processed/test.parquet
+      - data/processed/validation.parquet  # the training curves; train never reads the test split
       - pipeline/models
       - pipeline/training
       - pipeline/dataset/tables.py

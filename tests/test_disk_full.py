@@ -65,6 +65,7 @@ def stages(tmp_path_factory):
     params["babble"]["seed"] = 7
     params["track"].update({"workers": 1, "point": "centroid", "noise_px": 0.0})
     params["train"].update({"epochs": 2, "eval_every": 1, "seeds": [0], "jobs": 1})
+    params["dataset"].update({"blocks": 1, "gap": 1})  # 11 pairs: a test, a validation and a training part
     p = work / "params.yaml"
     p.write_text(yaml.safe_dump(params, sort_keys=False))
     s = {
@@ -75,7 +76,7 @@ def stages(tmp_path_factory):
         "dataset": lambda out: ["dataset", "--params", p, "--frames", work / "track" / "frames.parquet",
                                 "--out-dir", out],
         "train": lambda out: ["train", "--params", p, "--train", work / "dataset" / "train.parquet",
-                              "--test", work / "dataset" / "test.parquet", "--out-dir", out,
+                              "--validation", work / "dataset" / "validation.parquet", "--out-dir", out,
                               "--live-dir", work / "live"],
         "record": lambda out: ["record", "reconstruction", "--params", p, "--test", work / "dataset" / "test.parquet",
                                "--model", work / "train" / "seed_0.pt",

@@ -101,12 +101,12 @@ def test_an_output_that_cannot_be_written_fails_before_the_work(tmp_path, capsys
     train, test = _tables(tmp_path)
     params = small_params(tmp_path, tmp_path / "none.mat", epochs=10_000)
     t0 = time.perf_counter()
-    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--test", test,
+    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--validation", test,
                    "--out-dir", tmp_path / "file" / "models", "--live-dir", tmp_path / "live")
     assert rc == 2 and err.startswith("error: ") and "is a file, not a folder" in err and "Traceback" not in err
     assert time.perf_counter() - t0 < 10  # 10000 epochs would take minutes
     (tmp_path / "models" / "seed_0.pt").mkdir(parents=True)  # in the way of the checkpoint
-    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--test", test,
+    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--validation", test,
                    "--out-dir", tmp_path / "models", "--live-dir", tmp_path / "live")
     assert rc == 2 and f"error: {tmp_path / 'models' / 'seed_0.pt'}: cannot write here: a folder is in the way" in err
     assert time.perf_counter() - t0 < 20
@@ -197,7 +197,7 @@ def test_an_empty_training_table_is_named(tmp_path, capsys):
     train, test = _tables(tmp_path)
     tables.write_augmented(train, np.zeros((0, 28)), np.zeros((0, 28)), [])
     params = small_params(tmp_path, tmp_path / "none.mat")
-    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--test", test,
+    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--validation", test,
                    "--out-dir", tmp_path / "models", "--live-dir", tmp_path / "live")
     assert rc == 2 and f"error: {train}: the augmented table has no rows" in err
 
@@ -262,7 +262,7 @@ def test_training_divergence_is_named_by_epoch_and_params_and_leaves_no_checkpoi
     train, test = _tables(tmp_path)
     params = small_params(tmp_path, tmp_path / "none.mat", lr=1e6, epochs=20)
     out = tmp_path / "models"
-    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--test", test,
+    rc, err = _cli(capsys, "train", "--params", params, "--train", train, "--validation", test,
                    "--out-dir", out, "--live-dir", tmp_path / "live")
     assert rc == 2 and "parameter 'train.lr': training diverged at epoch" in err and "Traceback" not in err
     assert not list(out.glob("*.pt")) if out.exists() else True
@@ -306,7 +306,7 @@ def test_a_killed_training_stage_leaves_no_process_behind(tmp_path):
     train, test = _tables(tmp_path)
     params = small_params(tmp_path, tmp_path / "none.mat", epochs=100_000, seeds=[0, 1], jobs=2)
     parent = subprocess.Popen([sys.executable, "-m", "pipeline", "train", "--params", str(params), "--train", str(train),
-                               "--test", str(test), "--out-dir", str(tmp_path / "models"),
+                               "--validation", str(test), "--out-dir", str(tmp_path / "models"),
                                "--live-dir", str(tmp_path / "live")],
                               cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:

@@ -80,7 +80,7 @@ def _argv(stage: str, d: Path, params: str, out: Path) -> list[str]:
     return {"babble": ["babble", "--params", p, "--out", str(out / "babbling.mcap")],
             "track": ["track", "--params", p, "--input", str(d / "long.mcap"), "--frames", str(out / "frames.parquet"),
                       "--meta-dir", str(out / "meta"), "--metrics", str(out / "tracking.json")],
-            "train": ["train", "--params", p, "--train", str(d / "train.parquet"), "--test", str(d / "test.parquet"),
+            "train": ["train", "--params", p, "--train", str(d / "train.parquet"), "--validation", str(d / "test.parquet"),
                       "--out-dir", str(out / "models"), "--live-dir", str(out.parent / f"live-{out.name}")]}[stage]
 
 

@@ -1,5 +1,5 @@
-"""`dataset`: frames.parquet -> train.parquet (augmented), test.parquet (sequential),
-normalisation.json.
+"""`dataset`: frames.parquet -> train.parquet (augmented), validation.parquet and test.parquet
+(sequential), normalisation.json.
 
 1. Pairs: y_k = [q_k, q_{k-1}, v_k, v_{k-1}, p_k, p_{k-1}, s_k, s_{k-1}, u_k, u_{k-1}] from
    consecutive samples k-1, k; a pair across a gap in time or with a lost frame (either eye)
@@ -8,9 +8,16 @@ normalisation.json.
 3. Normalisation: min/max per channel over every kept pair (t and t-1 share them), so that the
    test rows are inside [-1, 1] too (the authors normalised the whole recording).
 4. Split: ``blocks`` contiguous blocks of time, the last ``test_fraction`` of each block is test;
-   training pairs closer than ``gap`` samples to a test pair are dropped.
-5. The training part is augmented with the cases; the test part is kept complete, in time order,
-   with its sample numbers as ``row`` (consecutive numbers = a contiguous run).
+   training pairs closer than ``gap`` samples to a test pair are dropped. Then the validation
+   split is carved from the training part: in each block the last ``validation_fraction`` (of
+   the block's pairs) of its training pairs, one contiguous segment of time just before the
+   test's gap; training pairs closer than ``gap`` samples to a validation pair are dropped too.
+   So no raw sample is shared and no pair has a neighbour in time on another side.
+5. The training part is augmented with the cases; the validation and test parts are kept
+   complete, in time order, with their sample numbers as ``row`` (consecutive numbers = a
+   contiguous run). The training curves (`train`) are scored on the validation split, and
+   every choice made on the data is measured there; the test split is scored once, at the end
+   (`evaluate`, `predict`, `imitate`), and `train` never reads it.
 """
 
 from __future__ import annotations
@@ -35,6 +42,7 @@ SECTION = "dataset"
 @dataclass(frozen=True)
 class DatasetConfig:
     test_fraction: float = 0.2  # share of the pairs held out, in (0, 1)
+    validation_fraction: float = 0.1  # share of the pairs carved from the training part for validation
     blocks: int = 5  # contiguous blocks of time; the last test_fraction of each is test
     gap: int = 4  # samples: no training pair within this many samples of a test pair
     highest_note: int = 76  # s = note / highest_note (-1 silent)
@@ -46,6 +54,8 @@ def config_from(prm: P.Params) -> DatasetConfig:
     src = prm.source
     cfg = P.from_dict(DatasetConfig, prm.raw.get(SECTION), SECTION, src)
     P.require(0 < cfg.test_fraction < 1, f"{SECTION}.test_fraction", "expected a number in (0, 1)", src)
+    P.require(0 < cfg.validation_fraction < 1 - cfg.test_fraction, f"{SECTION}.validation_fraction",
+              f"expected a number in (0, 1 - test_fraction) = (0, {1 - cfg.test_fraction:g})", src)
     P.require(cfg.blocks >= 1, f"{SECTION}.blocks", "expected an integer >= 1", src)
     P.require(cfg.gap >= 1, f"{SECTION}.gap", "expected an integer >= 1 (a pair spans two samples)", src)
     P.require(0 < cfg.highest_note <= 127, f"{SECTION}.highest_note", "expected a MIDI note in 1-127", src)
@@ -105,7 +115,7 @@ def split(sample_of_pair: np.ndarray, test_fraction: float, blocks: int, gap: in
     s = np.asarray(sample_of_pair)
     if len(s) < 2:
         raise DataError("(split)", f"{len(s)} pairs: nothing to split")
-    edges = np.linspace(s.min(), s.max() + 1, blocks + 1)
+    edges = _block_edges(s, blocks)
     test = np.zeros(len(s), bool)
     for b in range(blocks):
         inb = np.nonzero((s >= edges[b]) & (s < edges[b + 1]))[0]
@@ -115,14 +125,49 @@ def split(sample_of_pair: np.ndarray, test_fraction: float, blocks: int, gap: in
     test_pos = np.nonzero(test)[0]
     if len(test_pos) == 0:
         raise DataError("(split)", f"test_fraction {test_fraction} of {len(s)} pairs in {blocks} blocks leaves no test pair")
-    ts = s[test_pos]
-    cand = np.nonzero(~test)[0]
-    j = np.searchsorted(ts, s[cand])
-    near = np.minimum(np.abs(s[cand] - ts[np.clip(j - 1, 0, len(ts) - 1)]), np.abs(s[cand] - ts[np.clip(j, 0, len(ts) - 1)]))
-    train_pos = cand[near > gap]
+    train_pos = _farther_than(s, np.nonzero(~test)[0], test_pos, gap)
     if len(train_pos) == 0:
         raise DataError("(split)", "no training pair left after the split and its gaps")
     return train_pos, test_pos
+
+
+def _block_edges(s: np.ndarray, blocks: int) -> np.ndarray:
+    return np.linspace(s.min(), s.max() + 1, blocks + 1)
+
+
+def _farther_than(s: np.ndarray, cand: np.ndarray, held: np.ndarray, gap: int) -> np.ndarray:
+    """The positions ``cand`` whose sample number is more than ``gap`` from every held position's
+    (``held`` in time order)."""
+    hs = s[held]
+    j = np.searchsorted(hs, s[cand])
+    near = np.minimum(np.abs(s[cand] - hs[np.clip(j - 1, 0, len(hs) - 1)]),
+                      np.abs(s[cand] - hs[np.clip(j, 0, len(hs) - 1)]))
+    return cand[near > gap]
+
+
+def carve_validation(sample_of_pair: np.ndarray, train_pos: np.ndarray, validation_fraction: float,
+                     blocks: int, gap: int) -> tuple[np.ndarray, np.ndarray]:
+    """(train positions, validation positions), both in time order: in each of ``split``'s
+    blocks, the last ``validation_fraction`` x (the block's pairs) of its training pairs are
+    validation, whole and contiguous in time; training pairs within ``gap`` samples of a
+    validation pair are dropped. Deterministic: no random draw."""
+    s = np.asarray(sample_of_pair)
+    train_pos = np.asarray(train_pos)
+    edges = _block_edges(s, blocks)
+    val = np.zeros(len(s), bool)
+    for b in range(blocks):
+        n_val = int(round(validation_fraction * np.count_nonzero((s >= edges[b]) & (s < edges[b + 1]))))
+        inb = train_pos[(s[train_pos] >= edges[b]) & (s[train_pos] < edges[b + 1])]
+        if n_val:
+            val[inb[max(len(inb) - n_val, 0):]] = True
+    val_pos = np.nonzero(val)[0]
+    if len(val_pos) == 0:
+        raise DataError("(split)", f"validation_fraction {validation_fraction} of {len(s)} pairs in {blocks} blocks "
+                                   "leaves no validation pair")
+    train_pos = _farther_than(s, train_pos[~val[train_pos]], val_pos, gap)
+    if len(train_pos) == 0:
+        raise DataError("(split)", "no training pair left after the validation split and its gaps")
+    return train_pos, val_pos
 
 
 def runs(samples: np.ndarray) -> list[list[int]]:
@@ -157,16 +202,19 @@ def run(args) -> int:
     norm = Normalisation.fit(y)
     yn = norm.normalise(y)
     train_pos, test_pos = split(sample[k], cfg.test_fraction, cfg.blocks, cfg.gap)
+    train_pos, val_pos = carve_validation(sample[k], train_pos, cfg.validation_fraction, cfg.blocks, cfg.gap)
     case_names = list(cfg.cases) if cfg.cases is not None else prm.train_cases
     cases = {name: prm.case_masks[name] for name in case_names}
     inputs, targets, names = augment(yn[train_pos], cases)
 
     test_samples = sample[k][test_pos]
+    val_samples = sample[k][val_pos]
     summary = {
-        "pairs": why, "train_pairs": int(len(train_pos)), "test_pairs": int(len(test_pos)),
-        "dropped_for_split_gaps": int(len(k) - len(train_pos) - len(test_pos)),
+        "pairs": why, "train_pairs": int(len(train_pos)), "validation_pairs": int(len(val_pos)),
+        "test_pairs": int(len(test_pos)),
+        "dropped_for_split_gaps": int(len(k) - len(train_pos) - len(val_pos) - len(test_pos)),
         "train_rows": int(len(inputs)), "cases": case_names,
-        "test_runs": runs(test_samples), "train_runs": runs(sample[k][train_pos]),
+        "test_runs": runs(test_samples), "validation_runs": runs(val_samples), "train_runs": runs(sample[k][train_pos]),
         "highest_note": cfg.highest_note, "fps": fps, "frames": str(args.frames),
         "config": {**cfg.__dict__, "cases": case_names},
     }
@@ -174,17 +222,19 @@ def run(args) -> int:
     # computed in full above; written last, each file atomically
     tables.write_augmented(out / "train.parquet", inputs, targets, names, source=str(args.frames),
                            samples=int(len(train_pos)), augmentation=case_names)
+    row_is = "sample number; consecutive numbers are a contiguous run"
+    tables.write_complete(out / "validation.parquet", yn[val_pos], row_numbers=val_samples, sequential=True,
+                          source=str(args.frames), row_is=row_is, runs=summary["validation_runs"], split="validation")
     tables.write_complete(out / "test.parquet", yn[test_pos], row_numbers=test_samples, sequential=True,
-                          source=str(args.frames), row_is="sample number; consecutive numbers are a contiguous run",
-                          runs=summary["test_runs"])
+                          source=str(args.frames), row_is=row_is, runs=summary["test_runs"])
     norm_dict = norm.to_dict()
     norm_dict["metadata"] = {"sound": f"-1 silent, else MIDI note / {cfg.highest_note}",
                              "highest_note": cfg.highest_note, "touch": "-1 no contact, 1 contact",
-                             "fitted_on": "every kept pair (train and test)", "dataset": summary}
+                             "fitted_on": "every kept pair (train, validation and test)", "dataset": summary}
     write_json(out / "normalisation.json", norm_dict)
     log.info("pairs: %d candidates, %d kept, %d dropped across a gap, %d with a lost frame",
              why["candidates"], why["kept"], why["dropped_gap"], why.get("dropped_lost", why.get("dropped_lost_or_edge")))
-    log.info("split: %d train pairs x %d cases = %d rows; %d test pairs in %d runs; %d dropped at the split gaps",
-             len(train_pos), len(cases), len(inputs), len(test_pos), len(summary["test_runs"]),
-             summary["dropped_for_split_gaps"])
+    log.info("split: %d train pairs x %d cases = %d rows; %d validation pairs in %d runs; %d test pairs in %d runs; "
+             "%d dropped at the split gaps", len(train_pos), len(cases), len(inputs), len(val_pos),
+             len(summary["validation_runs"]), len(test_pos), len(summary["test_runs"]), summary["dropped_for_split_gaps"])
     return 0

@@ -35,13 +35,15 @@ _progress = None  # shared epoch counter, set in each worker
 def add_arguments(parser) -> None:
     parser.add_argument("--params", default="params.yaml", help="params file (model:, train:, cases:)")
     parser.add_argument("--train", default="data/processed/train.parquet", help="augmented training table")
-    parser.add_argument("--test", default="data/processed/test.parquet", help="complete held-out table, scored every eval_every epochs")
+    parser.add_argument("--validation", default="data/processed/validation.parquet",
+                        help="complete validation table (the dataset stage's), scored every eval_every epochs: the "
+                             "training curves; the test split is never read here, it is scored once, at the end")
     parser.add_argument("--out-dir", default="models/mvae", help="checkpoints go to <out-dir>/seed_<n>.pt")
     parser.add_argument("--out", help="with a single seed: write the checkpoint here instead of <out-dir>/seed_<n>.pt")
     parser.add_argument("--live-dir", default="dvclive", help="dvclive logs (training curves), one folder per seed")
     parser.add_argument("--seed", type=int, action="append", help="train only these seeds (default: train.seeds)")
     parser.add_argument("--splits", help="a folder of <split>/{train,test}.parquet (the study's prepare): every "
-                                         "split's seeds in one pool, to <out-dir>/<split>/seed_<n>.pt; replaces --train/--test")
+                                         "split's seeds in one pool, to <out-dir>/<split>/seed_<n>.pt; replaces --train/--validation")
 
 
 def split_jobs(prm, splits_dir) -> list[tuple[str, list[int]]]:
@@ -60,14 +62,15 @@ def _init_worker(counter) -> None:
     _progress = counter
 
 
-def _training_data(prm, train_path: str, test_path: str):
-    """(inputs, targets, case names) of the training cases' rows, and the held-out rows."""
+def _training_data(prm, train_path: str, heldout_path: str):
+    """(inputs, targets, case names) of the training cases' rows, and the held-out rows the
+    curves are scored on: the validation split (with --splits, the study's held-out fold)."""
     inputs, targets, names, _ = tables.read_augmented(train_path)
     keep = np.isin(names, prm.train_cases)  # a table of more cases serves a model trained on fewer
     if not keep.any():
         raise DataError(train_path, f"no row of the training cases {prm.train_cases}")
-    test, _, _ = tables.read_complete(test_path)
-    return inputs[keep], targets[keep], names[keep], test
+    heldout, _, _ = tables.read_complete(heldout_path)
+    return inputs[keep], targets[keep], names[keep], heldout
 
 
 def _open_live(stack: contextlib.ExitStack, prm, seed: int, live_dir: str):
@@ -79,11 +82,11 @@ def _open_live(stack: contextlib.ExitStack, prm, seed: int, live_dir: str):
     return live
 
 
-def _log_epoch(live, prm, epoch: int, logs: dict, model, test, masks) -> None:
+def _log_epoch(live, prm, epoch: int, logs: dict, model, heldout, masks) -> None:
     for k in ("loss", "recon", "kl", "kl_weight", "lr"):
         live.log_metric(f"train/{k}", logs[k])
     if (epoch + 1) % prm.train.eval_every == 0 or epoch + 1 == prm.train.epochs:
-        for name, value in score_all(NumpyModel(model).mean, test, masks).items():
+        for name, value in score_all(NumpyModel(model).mean, heldout, masks).items():
             live.log_metric(f"heldout/{name}", value)
     live.next_step()
 
@@ -94,9 +97,9 @@ def _count_epochs(n: int) -> None:
             _progress.value += n
 
 
-def train_one(seed: int, params_path: str, train_path: str, test_path: str, out: str, live_dir: str) -> dict:
+def train_one(seed: int, params_path: str, train_path: str, heldout_path: str, out: str, live_dir: str) -> dict:
     prm = P.load(params_path, check_model_params)
-    inputs, targets, names, test = _training_data(prm, train_path, test_path)
+    inputs, targets, names, heldout = _training_data(prm, train_path, heldout_path)
     masks = prm.case_masks
     model = build_model(prm.model, prm.source, seed=seed)
     t0 = time.perf_counter()
@@ -104,12 +107,12 @@ def train_one(seed: int, params_path: str, train_path: str, test_path: str, out:
         live = _open_live(stack, prm, seed, live_dir)
 
         def on_epoch(epoch: int, logs: dict):
-            _log_epoch(live, prm, epoch, logs, model, test, masks)
+            _log_epoch(live, prm, epoch, logs, model, heldout, masks)
             _count_epochs(1)
 
         logs = fit(model, inputs, targets, prm.train, seed, on_epoch, source=prm.source, cases=names)
     seconds = time.perf_counter() - t0
-    scores = score_all(NumpyModel(model).mean, test, masks)
+    scores = score_all(NumpyModel(model).mean, heldout, masks)
     save_checkpoint(out, model, {
         "seed": seed, "params": prm.raw, "train_cases": prm.train_cases,
         "final_loss": logs["loss"], "train_seconds": seconds, "heldout": scores})
@@ -197,7 +200,7 @@ def run(args) -> int:
         if args.out and len(seeds) != 1:
             raise P.ParamError("train.seeds", f"--out names one checkpoint, but {len(seeds)} seeds are listed", prm.source)
         outs = [args.out] if args.out else [str(Path(args.out_dir) / f"seed_{s}.pt") for s in seeds]
-        todo = [(s, prm.source, args.train, args.test, o, args.live_dir) for s, o in zip(seeds, outs)]
+        todo = [(s, prm.source, args.train, args.validation, o, args.live_dir) for s, o in zip(seeds, outs)]
     # fail early, in the parent, on a bad table
     data = {}
     for job in sorted({(j[2], j[3]) for j in todo}):

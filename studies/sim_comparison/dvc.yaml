@@ -95,6 +95,7 @@ stages:
         - ../../pipeline/errors.py
       outs:
         - runs/data/${item}/train.parquet
+        - runs/data/${item}/validation.parquet
         - runs/data/${item}/test.parquet
         - runs/data/${item}/normalisation.json
   train:
@@ -102,13 +103,13 @@ stages:
     do:
       cmd: >-
         python -m pipeline train --params runs/params/${key}.yaml --train runs/data/${item.data}/train.parquet
-        --test runs/data/${item.data}/test.parquet --out-dir runs/${key}/models --live-dir runs/${key}/dvclive
+        --validation runs/data/${item.data}/validation.parquet --out-dir runs/${key}/models --live-dir runs/${key}/dvclive
       deps:
         - ../../pipeline/dataset/frames.py
         - ../../pipeline/workers.py
         - runs/params/${key}.yaml
         - runs/data/${item.data}/train.parquet
-        - runs/data/${item.data}/test.parquet
+        - runs/data/${item.data}/validation.parquet
         - ../../pipeline/models
         - ../../pipeline/training
         - ../../pipeline/dataset/tables.py

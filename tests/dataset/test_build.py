@@ -1,4 +1,5 @@
-"""The dataset stage on synthetic frames: pairing, normalisation, split, augmentation, bad input."""
+"""The dataset stage on synthetic frames: pairing, normalisation, split (train, validation, test),
+augmentation, bad input."""
 
 import argparse
 import json
@@ -104,6 +105,32 @@ def test_no_test_sample_borders_a_training_one(blocks):
     assert len(build.runs(ts)) >= blocks
 
 
+def _min_distance(a, b) -> int:
+    return int(np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :]).min())
+
+
+@pytest.mark.parametrize("blocks", [1, 3, 5])
+def test_validation_is_whole_segments_of_training_time_apart_from_train_and_test(blocks):
+    s = np.r_[np.arange(1, 300), np.arange(320, 700)]  # a hole in the first block's training part
+    train0, test = build.split(s, 0.2, blocks, gap=4)
+    train, val = build.carve_validation(s, train0, 0.1, blocks, gap=4)
+    tr, va, ts = s[train], s[val], s[test]
+    assert set(val) <= set(train0) and set(train) <= set(train0)  # carved from the training part
+    assert _min_distance(tr, va) > 4 and _min_distance(va, ts) > 4 and _min_distance(tr, ts) > 4
+    assert abs(len(val) / len(s) - 0.1) < 0.02
+    # one contiguous segment of time per block, just before the block's test part
+    segments = build.runs(va)
+    assert len(segments) == blocks
+    edges = np.linspace(s.min(), s.max() + 1, blocks + 1)
+    for (a, b), lo, hi in zip(segments, edges[:-1], edges[1:]):
+        assert lo <= a <= b < hi
+        assert not ((tr > b) & (tr < hi)).any()  # no training pair between it and the block's end
+        assert ((ts > b) & (ts < hi)).any()
+    # the same input, the same split (no random draw)
+    again = build.carve_validation(s, train0, 0.1, blocks, gap=4)
+    assert np.array_equal(again[0], train) and np.array_equal(again[1], val)
+
+
 def test_stage_writes_train_test_and_normalisation(tmp_path):
     path = write_frames(tmp_path, synthetic_frames(400, lost=(50, 51, 200)))
     assert run_stage(tmp_path, path) == 0
@@ -119,7 +146,7 @@ def test_stage_writes_train_test_and_normalisation(tmp_path):
     ds = norm["metadata"]["dataset"]
     assert norm["metadata"]["highest_note"] == 76
     assert ds["pairs"]["dropped_lost"] == 5 and ds["train_pairs"] == n_train and ds["test_pairs"] == len(rows)
-    assert ds["train_pairs"] + ds["test_pairs"] + ds["dropped_for_split_gaps"] == ds["pairs"]["kept"]
+    assert ds["train_pairs"] + ds["validation_pairs"] + ds["test_pairs"] + ds["dropped_for_split_gaps"] == ds["pairs"]["kept"]
     # the augmented targets are the complete rows; the case masks put -2 where absent
     m = cases == "vision_only"
     assert np.all(inputs[m][:, layout.columns_of(["q"])] == layout.MISSING)
@@ -128,6 +155,23 @@ def test_stage_writes_train_test_and_normalisation(tmp_path):
     train_runs = ds["train_runs"]
     train_samples = np.concatenate([np.arange(a, b + 1) for a, b in train_runs])
     assert np.abs(train_samples[:, None] - row_numbers[None, :]).min() > 4
+    # the validation split: complete, in time order, apart from both
+    vrows, vnumbers, vmeta = tables.read_complete(out / "validation.parquet")
+    assert vmeta["sequential"] and vmeta["split"] == "validation" and np.all(np.diff(vnumbers) > 0)
+    assert len(vrows) == ds["validation_pairs"] and [list(r) for r in build.runs(vnumbers)] == ds["validation_runs"]
+    assert _min_distance(train_samples, vnumbers) > 4 and _min_distance(vnumbers, row_numbers) > 4
+    assert abs(len(vrows) / ds["pairs"]["kept"] - 0.1) < 0.02
+
+
+def test_the_stage_writes_the_same_bytes_twice(tmp_path):
+    path = write_frames(tmp_path, synthetic_frames(400, lost=(50, 200)))
+    outs = []
+    for name in ("a", "b"):
+        args = argparse.Namespace(params=str(params_file(tmp_path)), frames=str(path), out_dir=str(tmp_path / name))
+        assert build.run(args) == 0
+        outs.append({f: (tmp_path / name / f).read_bytes()
+                     for f in ("train.parquet", "validation.parquet", "test.parquet", "normalisation.json")})
+    assert outs[0] == outs[1]
 
 
 def test_only_train_cases_augment(tmp_path):
@@ -145,6 +189,8 @@ def test_only_train_cases_augment(tmp_path):
 @pytest.mark.parametrize("key,value,match", [
     ("test_fraction", 1.0, "dataset.test_fraction"),
     ("test_fraction", 0.0, "dataset.test_fraction"),
+    ("validation_fraction", 0.0, "dataset.validation_fraction"),
+    ("validation_fraction", 0.8, r"dataset.validation_fraction.*1 - test_fraction"),
     ("blocks", 0, "dataset.blocks"),
     ("gap", 0, "dataset.gap"),
     ("splits", 3, "dataset.splits"),

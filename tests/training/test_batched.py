@@ -91,7 +91,7 @@ def test_the_stage_writes_one_loadable_checkpoint_per_batched_seed(tmp_path, cap
     params, split = _study(tmp_path, seeds=[0, 1, 2], jobs=1)
     out = tmp_path / "models"
     with caplog.at_level(logging.INFO):
-        assert main(["train", "--params", str(params), "--train", str(split / "train.parquet"), "--test",
+        assert main(["train", "--params", str(params), "--train", str(split / "train.parquet"), "--validation",
                      str(split / "test.parquet"), "--out-dir", str(out), "--seed", "0", "--seed", "2",
                      "--live-dir", str(tmp_path / "live")]) == 0
     assert "2 training(s) in 1 batched group(s) of 2" in caplog.text
@@ -114,7 +114,7 @@ def test_the_stage_trains_an_unbatchable_model_one_seed_per_task(tmp_path, caplo
     params.write_text(text)
     out = tmp_path / "models"
     with caplog.at_level(logging.INFO):
-        assert main(["train", "--params", str(params), "--train", str(split / "train.parquet"), "--test",
+        assert main(["train", "--params", str(params), "--train", str(split / "train.parquet"), "--validation",
                      str(split / "test.parquet"), "--out-dir", str(out), "--live-dir", str(tmp_path / "live")]) == 0
     assert "one training per task: model mvae cannot train batched" in caplog.text
     for seed in (0, 1):
@@ -125,7 +125,7 @@ def test_the_stage_trains_an_unbatchable_model_one_seed_per_task(tmp_path, caplo
 def test_batch_seeds_false_keeps_one_training_per_task(tmp_path, caplog):
     params, split = _study(tmp_path, seeds=[0, 1], jobs=1, batch_seeds=False)
     with caplog.at_level(logging.INFO):
-        assert main(["train", "--params", str(params), "--train", str(split / "train.parquet"), "--test",
+        assert main(["train", "--params", str(params), "--train", str(split / "train.parquet"), "--validation",
                      str(split / "test.parquet"), "--out-dir", str(tmp_path / "m"), "--live-dir",
                      str(tmp_path / "live")]) == 0
     assert "train.batch_seeds is false" in caplog.text

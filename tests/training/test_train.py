@@ -120,7 +120,7 @@ def test_evaluate_reports_physical_units(tmp_path):
     d = tmp_path / "data"
     assert main(["prepare", "--params", str(params), "--out-dir", str(d)]) == 0
     d = d / "splits" / "fold_0"
-    assert main(["train", "--params", str(params), "--train", str(d / "train.parquet"), "--test",
+    assert main(["train", "--params", str(params), "--train", str(d / "train.parquet"), "--validation",
                  str(d / "test.parquet"), "--out", str(tmp_path / "m.pt"), "--live-dir", str(tmp_path / "live")]) == 0
     lo, hi = np.full(28, -1.0), np.full(28, 1.0)
     lo[:8], hi[:8] = -60.0, 60.0  # joints: half range 60 degrees
@@ -164,3 +164,48 @@ def test_input_noise_jitters_observed_values_but_never_the_missing_flag():
     clean = torch.as_tensor(np.sort(x[x != -2.0]))
     assert not torch.allclose(torch.sort(observed).values, clean)  # the rest moved
     assert (torch.sort(observed).values - clean).abs().max() < 0.5
+
+
+def test_the_simulated_train_stage_scores_its_curves_on_validation_and_never_reads_test(tmp_path):
+    """dvc.yaml's train stage names the validation split, never the test split, and the
+    command has no option for it; run on the dataset stage's output with test.parquet gone, it
+    trains, and its held-out scores are those of the validation rows."""
+    import argparse
+
+    import yaml
+
+    from pipeline.dataset import tables
+    from pipeline.metrics import score_all
+    from pipeline.models.inference import NumpyModel
+    from pipeline.training import train
+    from tests.conftest import ROOT
+    from tests.dataset.test_build import params_file, synthetic_frames, write_frames
+
+    stage = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["train"]
+    named = [stage["cmd"], *map(str, stage["deps"])]
+    assert not [x for x in named if "test.parquet" in x], named
+    assert "--validation data/processed/validation.parquet" in stage["cmd"]
+    parser = argparse.ArgumentParser()
+    train.add_arguments(parser)
+    assert parser.parse_args([]).validation == "data/processed/validation.parquet"
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--test", "data/processed/test.parquet"])
+
+    frames = write_frames(tmp_path, synthetic_frames(300))
+    params = params_file(tmp_path)
+    d = yaml.safe_load(params.read_text())
+    d["train"].update({"epochs": 2, "eval_every": 1, "seeds": [0], "jobs": 1})
+    params.write_text(yaml.safe_dump(d, sort_keys=False))
+    out = tmp_path / "out"
+    assert main(["dataset", "--params", str(params), "--frames", str(frames), "--out-dir", str(out)]) == 0
+    (out / "test.parquet").unlink()
+    assert main(["train", "--params", str(params), "--train", str(out / "train.parquet"), "--validation",
+                 str(out / "validation.parquet"), "--out", str(tmp_path / "m.pt"),
+                 "--live-dir", str(tmp_path / "live")]) == 0
+    model, payload = load_checkpoint(tmp_path / "m.pt")
+    rows, _, _ = tables.read_complete(out / "validation.parquet")
+    masks = {k: layout.mask_of(v["present"]) for k, v in paper_cases().items()}
+    expected = score_all(NumpyModel(model).mean, rows, masks)
+    assert payload["heldout"] == pytest.approx(expected, rel=1e-6)
+    curve = (tmp_path / "live" / "seed_0" / "plots" / "metrics" / "heldout" / "inverse_model.tsv").read_text()
+    assert float(curve.strip().splitlines()[-1].split("\t")[-1]) == pytest.approx(expected["inverse_model"], rel=1e-5)
