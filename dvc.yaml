@@ -14,9 +14,15 @@ stages:
     outs:
       - data/raw/babbling.mcap
   babbling_stats:
-    cmd: python -m pipeline babbling-stats --input data/raw/babbling.mcap --frames data/processed/frames.parquet --metrics reports/metrics/babbling.json
+    cmd: >-
+      python -m pipeline babbling-stats --input data/raw/babbling.mcap --frames data/processed/frames.parquet
+      --real studies/icub2019/data/external/zambelli2019/final_database_train.mat --metrics reports/metrics/babbling.json
     deps:
       - data/processed/frames.parquet  # the tracked v: the v statistics are of the tracker's output, as the authors'
+      # the authors' training file (the real-data study's fetch stage): the held-out checks' real side
+      - studies/icub2019/data/external/zambelli2019/final_database_train.mat
+      - pipeline/dataset/matfile.py
+      - pipeline/dataset/fragments.py
       - pipeline/dataset/frames.py
       - pipeline/dataset/tables.py
       - pipeline/capture/__init__.py
@@ -514,6 +520,7 @@ stages:
       - pipeline/perception/trackers.py
       - pipeline/perception/stereo.py
       - pipeline/evaluation/reconstruct.py
+      - pipeline/dataset/fragments.py  # capture/statistics.py: the held-out checks re-chain the real file
       - pipeline/dataset/matfile.py
       - pipeline/dataset/normalisation.py
       - pipeline/dataset/tables.py

@@ -131,16 +131,18 @@ def scale_lines(norm, babbling, babbling_path) -> list[str]:
 
 def twin_table(babbling: dict, path) -> str:
     """babbling.json's statistics beside the real robot's, with the verdicts (the twin check)."""
-    from pipeline.capture.statistics import markdown
+    from pipeline.capture.statistics import held_out_markdown, markdown
 
     try:
         table = markdown(babbling)
+        held_out = held_out_markdown(babbling)  # the checks no simulator parameter was fitted to
     except (KeyError, TypeError) as exc:  # verdicts without their values: the scale checks above still hold
         return f"`{path}` holds the verdicts but not the statistics' values (no {exc}): no table of the twin."
     out = babbling.get("out_of_tolerance") or []
     return (f"The babbling against the real robot's (`{path}`: v {babbling.get('v', 'see the file')}):\n\n"
             + table + "\n\n" + (f"Out of tolerance: {', '.join(out)} (docs/simulation.md says why)."
-                                  if out else "Every statistic is within tolerance."))
+                                  if out else "Every statistic is within tolerance.")
+            + (f"\n\n{held_out}" if held_out else ""))
 
 
 def study_section(page, s, args) -> None:

@@ -130,3 +130,141 @@ def test_the_v_statistics_are_of_the_tracked_v_when_given():
         == pytest.approx(6 * 4.0 / (tr["range.v"]["per_channel"]["x_L"] / 2) ** 2 / 4 * 100, rel=0.25)
     assert tracked["exact_projection"]["hold_mse_percent.v"] == e["hold_mse_percent.v"]
     assert tr["autocorrelation_lag1.u"] == e["autocorrelation_lag1.u"]  # only v changes
+
+
+# --- the held-out checks -------------------------------------------------------------------
+def test_the_velocity_spectrum_finds_a_rhythm_and_a_white_floor():
+    """A velocity swinging every 10 samples at 4 Hz puts its power near 0.4 Hz; white noise
+    spreads it evenly over the bands (centroid at half the Nyquist frequency)."""
+    t = np.arange(4000)
+    swing = np.repeat(np.sin(2 * np.pi * t / 10)[:, None], 4, 1)
+    sw = st.velocity_stats([swing], 4.0)
+    assert sw["centroid"] == pytest.approx(np.full(4, 0.4), abs=0.12)
+    assert np.all(sw["shares"][0] > 0.6)  # 0-0.5 Hz
+    white = np.random.default_rng(0).normal(size=(4000, 4))
+    wh = st.velocity_stats([white], 4.0)
+    assert wh["centroid"] == pytest.approx(np.full(4, 1.0), abs=0.05)
+    assert wh["shares"] == pytest.approx(np.full((4, 4), 0.25), abs=0.03)
+    assert wh["bands_hz"] == [[0.0, 0.5], [0.5, 1.0], [1.0, 1.5], [1.5, 2.0]]
+
+
+def test_short_fragments_give_the_autocorrelation_of_the_whole_sequence():
+    """The real file's fragments are short: the estimator pools every lag-k pair inside them,
+    so cutting one long AR(1) sequence into pieces of 3-25 samples keeps its autocorrelation
+    (up to the pieces' own means, which the pooled mean does not remove)."""
+    x = np.repeat(ar1(0.7, 20000, 1)[:, None], 2, 1)
+    whole, _ = st.velocity_autocorrelation([x], 4)
+    cuts = np.cumsum(np.random.default_rng(2).integers(3, 26, 2000))
+    pieces = [p for p in np.split(x, cuts[cuts < len(x)]) if len(p)]
+    cut, pairs = st.velocity_autocorrelation(pieces, 4)
+    assert cut == pytest.approx(whole, abs=0.03)
+    assert whole[1:, 0] == pytest.approx(0.7 ** np.arange(1, 5), abs=0.03)
+    assert pairs[0] == len(x) and pairs[1] == len(x) - len(pieces)
+
+
+def test_re_chained_rows_give_the_velocities_of_the_sequence():
+    from tests.conftest import synthetic_rows
+
+    rows = synthetic_rows(300).astype(np.float64)
+    shuffled = rows[np.random.default_rng(0).permutation(len(rows))]
+    seqs = st.fragment_velocities(shuffled)
+    v = rows[:, 8:12]
+    expected = v - rows[:, 12:16]
+    longest = max(seqs, key=len)
+    assert len(longest) > 100  # the smooth synthetic path re-chains into long runs
+    start = int(np.argmin(np.abs(expected - longest[0]).sum(1)))
+    assert np.allclose(longest, expected[start:start + len(longest)], atol=1e-6)
+    assert sum(len(s) for s in seqs) == len(rows)
+
+
+def test_position_bins_hold_equal_counts_and_say_where_a_flag_falls():
+    y = np.linspace(-1, 1, 1000)
+    flag = y > np.quantile(y, 0.8)  # only in the top fifth
+    b = st.by_position(np.r_[y, np.nan], np.r_[flag, True])  # NaN positions skipped
+    assert b["samples"] == 1000 and b["where"] == pytest.approx([0, 0, 0, 0, 1])
+    assert b["share"] == pytest.approx([0, 0, 0, 0, 1], abs=0.01)
+
+
+def _series(n=600, seed=0):
+    t = np.arange(n)
+    rng = np.random.default_rng(seed)
+    sine = np.sin(2 * np.pi * t / 12)[:, None]
+    v = 40 * np.repeat(sine, 4, 1) + rng.normal(0, 1, (n, 4))
+    return {"u": np.repeat(sine, 4, 1), "q": np.repeat(sine, 4, 1), "v": v, "touch": v[:, 1] > 30,
+            "sound": v[:, 1] > 38, "fps": 4.0}
+
+
+def test_held_out_checks_carry_the_real_value_the_twins_and_no_verdict():
+    """Each held-out check: held_out true, the real and the twin's values and their distance;
+    none carries a verdict key, so none can turn a simulated cell's 'not judged' into a verdict
+    (pipeline.report.verdicts reads every verdict key of babbling.json)."""
+    from pipeline.report import verdicts
+    from tests.conftest import synthetic_rows
+
+    series = _series()
+    doc = st.report(series, "rec.mcap", real_rows=synthetic_rows(400).astype(np.float64), real_source="real.mat")
+    checks = doc["held_out_checks"]
+    assert set(checks) <= set(doc["held_out"]) and len(checks) >= 8
+    for key, e in checks.items():
+        assert e["held_out"] is True and e["tuned_by"] is None and e["available"] is True, key
+        assert e["real"] is not None and e["twin"] is not None and ("distance" in e or "ratio" in e), key
+        assert e["real_source"] == "real.mat"
+    assert not [p for p in verdicts.statistics(doc) if p.startswith("held_out_checks")]
+    assert verdicts.statistics(doc) == verdicts.statistics({k: v for k, v in doc.items() if k != "held_out_checks"})
+    # without the real rows: the twin's side only, each check saying so
+    twin_only = st.report(series, "rec.mcap")["held_out_checks"]
+    assert all(e["available"] is False and "real" not in e and e["twin"] is not None for e in twin_only.values())
+    text = st.held_out_markdown(doc)
+    assert "velocity_spectrum_centroid.v: real" in text and "touch_by_image_y.p" in text
+
+
+def test_a_real_side_equal_to_the_twin_is_at_distance_zero():
+    """The real side computed from rows built of the twin's own samples (re-chained into one
+    sequence): the velocity checks' distances are 0 and their ratio 1; the position checks'
+    differ only by the first sample, which no row holds at t."""
+    from pipeline import layout
+
+    series = _series(400)
+    v = series["v"]
+    rows = np.zeros((len(v) - 1, layout.DIM))
+    vs = st.scaled(v)
+    rows[:, layout.BLOCKS["v_t"].slice], rows[:, layout.BLOCKS["v_prev"].slice] = vs[1:], vs[:-1]
+    p = np.where(series["touch"], 1, -1)
+    s = np.where(series["sound"], 0.5, -1)
+    rows[:, layout.BLOCKS["p_t"].start], rows[:, layout.BLOCKS["p_prev"].start] = p[1:], p[:-1]
+    rows[:, layout.BLOCKS["s_t"].start], rows[:, layout.BLOCKS["s_prev"].start] = s[1:], s[:-1]
+    rows[:, layout.BLOCKS["q_t"].start] = np.linspace(-1, 1, len(rows))  # every row distinct
+    rows[1:, layout.BLOCKS["q_prev"].start] = rows[:-1, layout.BLOCKS["q_t"].start]
+    rows[0, layout.BLOCKS["q_prev"].start] = -1.5  # no predecessor
+    checks = st.report(series, "rec.mcap", real_rows=rows, real_source="same")["held_out_checks"]
+    for key, e in checks.items():
+        assert e["distance" if "distance" in e else "ratio"] is not None, key
+        if "distance" in e:
+            assert e["distance"] == pytest.approx(0, abs=1e-9 if key.startswith("velocity") else 0.02), key
+    assert checks["velocity_spectrum_centroid.v"]["ratio"] == pytest.approx(1.0, abs=1e-6)
+
+
+def test_the_stage_says_not_available_without_the_real_file(short_capture, tmp_path, capsys):
+    path, _ = short_capture
+    out = tmp_path / "babbling.json"
+    assert main(["babbling-stats", "--input", str(path), "--metrics", str(out), "--real", str(tmp_path / "none.mat")]) == 0
+    doc = json.loads(out.read_text())
+    e = doc["held_out_checks"]["velocity_spectrum_centroid.v"]
+    assert e["available"] is False and "none.mat" in e["why"] and e["twin"] is not None
+    assert "not available: no file" in capsys.readouterr().out
+    bad = tmp_path / "bad.mat"
+    bad.write_bytes(b"not a mat file")
+    assert main(["babbling-stats", "--input", str(path), "--metrics", str(tmp_path / "b.json"), "--real", str(bad)]) == 2
+    assert "bad.mat" in capsys.readouterr().err and not (tmp_path / "b.json").exists()
+
+
+@pytest.mark.skipif(not REAL_TRAIN.exists(), reason="the authors' file is not beside the project")
+def test_the_held_out_checks_on_the_authors_file(short_capture, tmp_path):
+    """The real side from the authors' training file: 1845 distinct samples, their velocities
+    re-chained into 583 fragments."""
+    path, _ = short_capture
+    out = tmp_path / "babbling.json"
+    assert main(["babbling-stats", "--input", str(path), "--metrics", str(out), "--real", str(REAL_TRAIN)]) == 0
+    e = json.loads(out.read_text())["held_out_checks"]["velocity_autocorrelation.v"]
+    assert e["available"] is True and e["real_pairs"][0] == 1845 - 583
+    assert all(-1 <= r <= 1 for r in e["real"])
