@@ -591,7 +591,7 @@ plots:
       x_label: epoch
       y_label: loss
   - heldout_table4:
-      title: "Held-out MSE%: forward, inverse, imitation (seed 0)"
+      title: "Validation MSE% (the validation split): forward, inverse, imitation (seed 0)"
       x: step
       y:
         dvclive/seed_0/plots/metrics/heldout/forward_model.tsv: forward_model
@@ -600,7 +600,7 @@ plots:
       x_label: epoch
       y_label: MSE%
   - heldout_reconstruction:
-      title: "Held-out reconstruction MSE% per modality (seed 0)"
+      title: "Validation reconstruction MSE% per modality (the validation split, seed 0)"
       x: step
       y:
         dvclive/seed_0/plots/metrics/heldout/reconstruction_complete.q.tsv: reconstruction_complete.q
