@@ -190,7 +190,8 @@ track:
 # --- dataset: frames -> normalised, split, augmented train, validation, test (pipeline/dataset/build.py)
 dataset:
   test_fraction: 0.2     # share of the pairs held out for testing, in (0, 1): scored once, at the end
-  validation_fraction: 0.1  # share of the pairs carved from the training part (the end of each block's): the training curves, every choice
+  validation_fraction: 0.1  # share of the pairs carved from the training part for validation: the training curves, every choice
+  validation_position: middle  # where in each block's training part (start, middle, end): in the middle it has training on both sides, as a test segment has
   blocks: 5              # contiguous blocks of time; the last test_fraction of each is test
   gap: 4                 # samples dropped between a training and a test pair (no shared or adjacent sample)
   highest_note: 76       # s = note / highest_note (the authors': 72, their highest note); our keyboard tops at E5 = 76

@@ -9,9 +9,10 @@
    test rows are inside [-1, 1] too (the authors normalised the whole recording).
 4. Split: ``blocks`` contiguous blocks of time, the last ``test_fraction`` of each block is test;
    training pairs closer than ``gap`` samples to a test pair are dropped. Then the validation
-   split is carved from the training part: in each block the last ``validation_fraction`` (of
-   the block's pairs) of its training pairs, one contiguous segment of time just before the
-   test's gap; training pairs closer than ``gap`` samples to a validation pair are dropped too.
+   split is carved from the training part: in each block ``validation_fraction`` (of the
+   block's pairs) of its training pairs, one contiguous segment of time in the middle of them
+   (``validation_position``: so that, like a test segment, it has training time on both
+   sides); training pairs closer than ``gap`` samples to a validation pair are dropped too.
    So no raw sample is shared and no pair has a neighbour in time on another side.
 5. The training part is augmented with the cases; the validation and test parts are kept
    complete, in time order, with their sample numbers as ``row`` (consecutive numbers = a
@@ -39,10 +40,14 @@ log = logging.getLogger(__name__)
 SECTION = "dataset"
 
 
+POSITIONS = ("start", "middle", "end")  # where the validation segment sits in a block's training part
+
+
 @dataclass(frozen=True)
 class DatasetConfig:
     test_fraction: float = 0.2  # share of the pairs held out, in (0, 1)
     validation_fraction: float = 0.1  # share of the pairs carved from the training part for validation
+    validation_position: str = "middle"  # where in each block's training part: start, middle or end
     blocks: int = 5  # contiguous blocks of time; the last test_fraction of each is test
     gap: int = 4  # samples: no training pair within this many samples of a test pair
     highest_note: int = 76  # s = note / highest_note (-1 silent)
@@ -56,6 +61,8 @@ def config_from(prm: P.Params) -> DatasetConfig:
     P.require(0 < cfg.test_fraction < 1, f"{SECTION}.test_fraction", "expected a number in (0, 1)", src)
     P.require(0 < cfg.validation_fraction < 1 - cfg.test_fraction, f"{SECTION}.validation_fraction",
               f"expected a number in (0, 1 - test_fraction) = (0, {1 - cfg.test_fraction:g})", src)
+    P.require(cfg.validation_position in POSITIONS, f"{SECTION}.validation_position",
+              f"expected one of {', '.join(POSITIONS)}", src)
     P.require(cfg.blocks >= 1, f"{SECTION}.blocks", "expected an integer >= 1", src)
     P.require(cfg.gap >= 1, f"{SECTION}.gap", "expected an integer >= 1 (a pair spans two samples)", src)
     P.require(0 < cfg.highest_note <= 127, f"{SECTION}.highest_note", "expected a MIDI note in 1-127", src)
@@ -146,11 +153,16 @@ def _farther_than(s: np.ndarray, cand: np.ndarray, held: np.ndarray, gap: int) -
 
 
 def carve_validation(sample_of_pair: np.ndarray, train_pos: np.ndarray, validation_fraction: float,
-                     blocks: int, gap: int) -> tuple[np.ndarray, np.ndarray]:
+                     blocks: int, gap: int, position: str = "middle") -> tuple[np.ndarray, np.ndarray]:
     """(train positions, validation positions), both in time order: in each of ``split``'s
-    blocks, the last ``validation_fraction`` x (the block's pairs) of its training pairs are
-    validation, whole and contiguous in time; training pairs within ``gap`` samples of a
-    validation pair are dropped. Deterministic: no random draw."""
+    blocks, ``validation_fraction`` x (the block's pairs) consecutive training pairs are
+    validation, one whole segment of time at the ``position`` (start, middle, end) of the
+    block's training pairs; training pairs within ``gap`` samples of a validation pair are
+    dropped. Deterministic: no random draw. In the middle, a validation segment has training
+    time on both sides, as each test segment has (the block's training before it, the next
+    block's after it), so that it stands to training as the test does."""
+    if position not in POSITIONS:
+        raise ValueError(f"position must be one of {POSITIONS}, got {position!r}")
     s = np.asarray(sample_of_pair)
     train_pos = np.asarray(train_pos)
     edges = _block_edges(s, blocks)
@@ -158,8 +170,10 @@ def carve_validation(sample_of_pair: np.ndarray, train_pos: np.ndarray, validati
     for b in range(blocks):
         n_val = int(round(validation_fraction * np.count_nonzero((s >= edges[b]) & (s < edges[b + 1]))))
         inb = train_pos[(s[train_pos] >= edges[b]) & (s[train_pos] < edges[b + 1])]
+        n_val = min(n_val, len(inb))
         if n_val:
-            val[inb[max(len(inb) - n_val, 0):]] = True
+            first = {"start": 0, "middle": (len(inb) - n_val) // 2, "end": len(inb) - n_val}[position]
+            val[inb[first:first + n_val]] = True
     val_pos = np.nonzero(val)[0]
     if len(val_pos) == 0:
         raise DataError("(split)", f"validation_fraction {validation_fraction} of {len(s)} pairs in {blocks} blocks "
@@ -202,7 +216,8 @@ def run(args) -> int:
     norm = Normalisation.fit(y)
     yn = norm.normalise(y)
     train_pos, test_pos = split(sample[k], cfg.test_fraction, cfg.blocks, cfg.gap)
-    train_pos, val_pos = carve_validation(sample[k], train_pos, cfg.validation_fraction, cfg.blocks, cfg.gap)
+    train_pos, val_pos = carve_validation(sample[k], train_pos, cfg.validation_fraction, cfg.blocks, cfg.gap,
+                                          cfg.validation_position)
     case_names = list(cfg.cases) if cfg.cases is not None else prm.train_cases
     cases = {name: prm.case_masks[name] for name in case_names}
     inputs, targets, names = augment(yn[train_pos], cases)

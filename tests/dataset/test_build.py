@@ -109,25 +109,29 @@ def _min_distance(a, b) -> int:
     return int(np.abs(np.asarray(a)[:, None] - np.asarray(b)[None, :]).min())
 
 
+@pytest.mark.parametrize("position", ["start", "middle", "end"])
 @pytest.mark.parametrize("blocks", [1, 3, 5])
-def test_validation_is_whole_segments_of_training_time_apart_from_train_and_test(blocks):
+def test_validation_is_whole_segments_of_training_time_apart_from_train_and_test(blocks, position):
     s = np.r_[np.arange(1, 300), np.arange(320, 700)]  # a hole in the first block's training part
     train0, test = build.split(s, 0.2, blocks, gap=4)
-    train, val = build.carve_validation(s, train0, 0.1, blocks, gap=4)
+    train, val = build.carve_validation(s, train0, 0.1, blocks, gap=4, position=position)
     tr, va, ts = s[train], s[val], s[test]
     assert set(val) <= set(train0) and set(train) <= set(train0)  # carved from the training part
     assert _min_distance(tr, va) > 4 and _min_distance(va, ts) > 4 and _min_distance(tr, ts) > 4
     assert abs(len(val) / len(s) - 0.1) < 0.02
-    # one contiguous segment of time per block, just before the block's test part
+    # one segment of time per block, where asked in the block's training part
     segments = build.runs(va)
-    assert len(segments) == blocks
     edges = np.linspace(s.min(), s.max() + 1, blocks + 1)
-    for (a, b), lo, hi in zip(segments, edges[:-1], edges[1:]):
-        assert lo <= a <= b < hi
-        assert not ((tr > b) & (tr < hi)).any()  # no training pair between it and the block's end
-        assert ((ts > b) & (ts < hi)).any()
+    assert len(segments) == blocks or (blocks == 1 and position == "middle" and len(segments) == 2)  # across the hole
+    for b, (lo, hi) in enumerate(zip(edges[:-1], edges[1:])):
+        inside = va[(va >= lo) & (va < hi)]
+        a, z = inside.min(), inside.max()
+        before, after = tr[(tr >= lo) & (tr < a)], tr[(tr > z) & (tr < hi)]
+        assert {"start": not len(before) and len(after), "end": len(before) and not len(after),
+                "middle": len(before) and len(after)}[position], (b, a, z)
+        assert ((ts > z) & (ts < hi)).any()  # the block's test part follows
     # the same input, the same split (no random draw)
-    again = build.carve_validation(s, train0, 0.1, blocks, gap=4)
+    again = build.carve_validation(s, train0, 0.1, blocks, gap=4, position=position)
     assert np.array_equal(again[0], train) and np.array_equal(again[1], val)
 
 
@@ -191,6 +195,7 @@ def test_only_train_cases_augment(tmp_path):
     ("test_fraction", 0.0, "dataset.test_fraction"),
     ("validation_fraction", 0.0, "dataset.validation_fraction"),
     ("validation_fraction", 0.8, r"dataset.validation_fraction.*1 - test_fraction"),
+    ("validation_position", "after", r"dataset.validation_position.*start, middle, end"),
     ("blocks", 0, "dataset.blocks"),
     ("gap", 0, "dataset.gap"),
     ("splits", 3, "dataset.splits"),
