@@ -387,6 +387,12 @@ def held_out_markdown(doc: dict) -> str:
     lines = [head, ""]
     for key, e in checks.items():
         line = f"- {key}: real {fmt(e.get('real'))}, twin {fmt(e.get('twin'))}"
+        if e.get("lags"):
+            line += f" (lags {e['lags'][0]}-{e['lags'][-1]})"
+        if e.get("percentiles"):
+            line += f" (percentiles {' / '.join(map(str, e['percentiles']))})"
+        if "where_twin" in e:
+            line += " (per fifth of the samples, lowest first)"
         if e.get("bands_hz"):
             line += f" (bands {', '.join(f'{a:g}-{b:g}' for a, b in e['bands_hz'])} Hz)"
         if e.get("ratio") is not None and not isinstance(e["ratio"], list):
