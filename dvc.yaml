@@ -14,9 +14,15 @@ stages:
     outs:
       - data/raw/babbling.mcap
   babbling_stats:
-    cmd: python -m pipeline babbling-stats --input data/raw/babbling.mcap --frames data/processed/frames.parquet --metrics reports/metrics/babbling.json
+    cmd: >-
+      python -m pipeline babbling-stats --input data/raw/babbling.mcap --frames data/processed/frames.parquet
+      --real studies/icub2019/data/external/zambelli2019/final_database_train.mat --metrics reports/metrics/babbling.json
     deps:
       - data/processed/frames.parquet  # the tracked v: the v statistics are of the tracker's output, as the authors'
+      # the authors' training file (the real-data study's fetch stage): the held-out checks' real side
+      - studies/icub2019/data/external/zambelli2019/final_database_train.mat
+      - pipeline/dataset/matfile.py
+      - pipeline/dataset/fragments.py
       - pipeline/dataset/frames.py
       - pipeline/dataset/tables.py
       - pipeline/capture/__init__.py
@@ -125,15 +131,16 @@ stages:
       - cases
     outs:
       - data/processed/train.parquet
+      - data/processed/validation.parquet
       - data/processed/test.parquet
       - data/processed/normalisation.json
   train:
-    cmd: python -m pipeline train --params params.yaml --train data/processed/train.parquet --test data/processed/test.parquet --out-dir models/mvae --live-dir dvclive
+    cmd: python -m pipeline train --params params.yaml --train data/processed/train.parquet --validation data/processed/validation.parquet --out-dir models/mvae --live-dir dvclive
     deps:
       - pipeline/dataset/frames.py
       - pipeline/workers.py
       - data/processed/train.parquet
-      - data/processed/test.parquet
+      - data/processed/validation.parquet  # the training curves; train never reads the test split
       - pipeline/models
       - pipeline/training
       - pipeline/dataset/tables.py
@@ -513,6 +520,7 @@ stages:
       - pipeline/perception/trackers.py
       - pipeline/perception/stereo.py
       - pipeline/evaluation/reconstruct.py
+      - pipeline/dataset/fragments.py  # capture/statistics.py: the held-out checks re-chain the real file
       - pipeline/dataset/matfile.py
       - pipeline/dataset/normalisation.py
       - pipeline/dataset/tables.py
@@ -583,7 +591,7 @@ plots:
       x_label: epoch
       y_label: loss
   - heldout_table4:
-      title: "Held-out MSE%: forward, inverse, imitation (seed 0)"
+      title: "Validation MSE% (the validation split): forward, inverse, imitation (seed 0)"
       x: step
       y:
         dvclive/seed_0/plots/metrics/heldout/forward_model.tsv: forward_model
@@ -592,7 +600,7 @@ plots:
       x_label: epoch
       y_label: MSE%
   - heldout_reconstruction:
-      title: "Held-out reconstruction MSE% per modality (seed 0)"
+      title: "Validation reconstruction MSE% per modality (the validation split, seed 0)"
       x: step
       y:
         dvclive/seed_0/plots/metrics/heldout/reconstruction_complete.q.tsv: reconstruction_complete.q
