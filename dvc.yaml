@@ -310,6 +310,8 @@ stages:
       - pipeline/errors.py
       - pipeline/seeds.py
       - pipeline/paper.py
+      - pipeline/metrics.py  # the scored row set (reconstruction.json's `scored`)
+      - pipeline/layout.py
     outs:
       - reports/metrics/summary.json
       - reports/tables/summary.md
@@ -562,6 +564,8 @@ stages:
       - reports/metrics/tracking.json
       - pipeline/headline.py
       - pipeline/layout.py
+      - pipeline/metrics.py  # the scored row set (reconstruction.json's `scored`)
+      - pipeline/paper.py
       - pipeline/provenance.py
       - pipeline/io.py
       - pipeline/errors.py

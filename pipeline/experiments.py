@@ -21,12 +21,15 @@ from pipeline.errors import DataError, PipelineError
 
 log = logging.getLogger(__name__)
 HEADLINE = "metrics/headline.json"
-DEFAULT_METRICS = r"^table[234]\.|^tracking\.median_px$"
+# the headline's model cells (pipeline/headline.py): not the model-free baselines, the same in every row
+DEFAULT_METRICS = (r"^(cells|prediction_one_step|prediction_multi_step|prediction_others|closed_loop)\."
+                   r"(?!(.*\.)?(hold|constant_velocity)$)|^tracking\.median_px")
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--metrics", default=DEFAULT_METRICS,
-                        help="regular expression: headline keys shown (searched in the dotted key, e.g. 'table3')")
+                        help="regular expression: headline keys shown (searched in the dotted key, e.g. 'closed_loop'); "
+                             "default: the model's cells and the tracker's median")
     parser.add_argument("--ranges", action="store_true", help="also the min and max over seeds (range.*)")
     parser.add_argument("--file", default=HEADLINE, help="the headline metrics file (dvc.yaml's metrics:)")
     parser.add_argument("--all-commits", action="store_true", help="experiments of every commit, not only HEAD's")

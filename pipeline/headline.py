@@ -2,18 +2,25 @@
 
 `dvc exp show` / `dvc exp diff` / `dvc metrics diff` read this file (dvc.yaml: `metrics:`,
 `cache: false`, not git-ignored, as DVC's example projects keep theirs), so every experiment
-records them. Every value is copied from a stage's own metrics file (MSE% unless the key says
-px or a share); nothing is computed here but the choice of cells:
+records them. Every value is copied from a stage's own metrics file; nothing is computed here
+but the choice of cells. One cell has one name here and in the real-data study's headline
+(`studies/icub2019/metrics.json`, whose names its owners' scorer reads):
 
-- ``table2``: reconstruction MSE% per modality from complete and from vision-only input
-  (median over seeds; the paper's Table 2, also the first rows of its Table 3).
-- ``table4``: the forward model, inverse model and imitation cases (the paper's Table 4).
-- ``table3``: prediction of the robot's own motion (one step; mean over steps 1..H for the
-  longest horizon scored, and the hold-still / constant-velocity baselines at one step), of
-  others' motion (one step), closed-loop imitation of babbling targets (the model and the
-  Cartesian baseline) and of the piano demonstration (MSE% and the keys' recall).
-- ``tracking``: the hand tracker's headline error (against the hand mesh's centroid when the file has it), both eyes.
+- ``cells``: the paper's Table 2 (``reconstruction_complete.<m>``, ``reconstruction_partial.<m>``:
+  vision-only input) and Table 4 (``forward_model``, ``inverse_model``, ``imitation``: the
+  reconstruction case of that name, one-shot, not the closed loop), scored on the row set that
+  reconstruction.json names under ``scored`` (``evaluate.rows``; ``protocol`` says which, as the
+  study's ``protocol`` says its folds);
+- ``prediction_one_step``: the robot's own hand one step ahead, the model beside holding still
+  and constant velocity; ``prediction_multi_step``: the mean over steps 1..H of the longest
+  horizon scored; ``prediction_others.<agent>``: the other agents' hands one step ahead;
+- ``closed_loop.<target>``: the imitation loop in the simulator (the model's and the Cartesian
+  baseline's), not a reconstruction case;
+- ``tracking``: the hand tracker's error (against the hand mesh's centroid when the file has it).
 
+Every value is an MSE% (lower is better) unless its key names its unit and direction
+(``_px_lower_better``, ``_share_lower_better``, ``_share_higher_better``). The medians over
+seeds; the min and max over seeds (repetitions for imitation) under ``range`` at the same path.
 An input not given leaves its group out; an input given but missing a field is an error that
 names the file and the key. The package versions of the run go to ``--environment``.
 """
@@ -28,18 +35,25 @@ from pipeline import seeds as S
 from pipeline.errors import DataError
 from pipeline.io import field, write_json
 from pipeline.layout import MODALITIES
+from pipeline.metrics import scored_rows
 from pipeline.provenance import versions
 
 log = logging.getLogger(__name__)
 
-TABLE4 = {"forward": "forward_model", "inverse": "inverse_model", "imitation": "imitation"}
+CELLS = [f"reconstruction_{tag}.{m}" for tag in ("complete", "partial") for m in MODALITIES] + [
+    "forward_model", "inverse_model", "imitation"]  # the study's names (studies/icub2019/metrics.json)
+CLOSED_LOOP = (("babbling", "model", "babbling", "model"), ("babbling", "cartesian", "babbling", "cartesian"),
+               ("piano_human", "model", "piano", "model"))  # imitation.json's (target, controller) -> key
+RECALL = "keys_recall_share_higher_better"
 DIGITS = 4
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("--reconstruction", default="reports/metrics/reconstruction.json",
                         help="metrics JSON of `evaluate` (Tables 2 and 4); '' to leave out")
-    parser.add_argument("--rows", default="all", help="which row set of the reconstruction metrics (evaluate's key)")
+    parser.add_argument("--rows", default="scored",
+                        help="which row set of the reconstruction metrics (evaluate's key); 'scored': the one the "
+                             "file names under 'scored' (evaluate.rows), as the report and summarise read")
     parser.add_argument("--prediction", default="reports/metrics/prediction.json",
                         help="metrics JSON of `predict` (Table 3: prediction); '' to leave out")
     parser.add_argument("--imitation", default="reports/metrics/imitation.json",
@@ -84,16 +98,14 @@ def _spread_at(doc: dict, path: str) -> dict | None:
     return {"min": _r(node["min"]), "max": _r(node["max"])}
 
 
-def reconstruction(doc: dict, src, rows: str = "all") -> dict:
-    summary = field(doc, src, f"scores/{rows}/summary")
-    per_seed = doc["scores"][rows].get("per_seed") or {}
-    cell = lambda name: _r(field(summary, src, f"{name}/median"))
-    out = {"table2": {case: {m: cell(f"reconstruction_{tag}.{m}") for m in MODALITIES}
-                      for case, tag in (("complete", "complete"), ("vision_only", "partial"))},
-           "table4": {short: cell(name) for short, name in TABLE4.items()}}
-    ranges = {"table2": {case: {m: _range(per_seed.get(f"reconstruction_{tag}.{m}", [])) for m in MODALITIES}
-                         for case, tag in (("complete", "complete"), ("vision_only", "partial"))},
-              "table4": {short: _range(per_seed.get(name, [])) for short, name in TABLE4.items()}}
+def reconstruction(doc: dict, src, rows: str = "scored") -> tuple[dict, dict]:
+    rows = scored_rows(doc, src) if rows == "scored" else rows
+    block = field(doc, src, f"scores/{rows}")
+    summary = field(block, src, "summary")
+    per_seed = block.get("per_seed") or {}
+    out = {"protocol": f"simulated test split, rows scored: {rows} ({block.get('rows', '?')} rows)",
+           "cells": {name: _r(field(summary, src, f"{name}/median")) for name in CELLS}}
+    ranges = {"cells": {name: _range(per_seed.get(name, [])) for name in CELLS}}
     return out, ranges
 
 
@@ -104,40 +116,42 @@ def prediction(doc: dict, src) -> tuple[dict, dict]:
     if not scored:
         raise DataError(src, "self.multi_step has no horizon with scored rows", column="self.multi_step")
     h = max(scored, key=int)  # the longest horizon the test runs were long enough for
-    out = {"predict_self_1step": _r(one["mse_percent"]),
-           "predict_self_1step_px": _r(one["px_mean"]),
-           f"predict_self_{h}steps": _r(field(steps, src, f"{h}/mean_to/mse_percent"))}
-    ranges = {"predict_self_1step": _spread_at(doc, "self/one_step/mse_percent"),
-              "predict_self_1step_px": _spread_at(doc, "self/one_step/px_mean"),
-              f"predict_self_{h}steps": _spread_at(doc, f"self/multi_step/{h}/mean_to/mse_percent")}
-    for name, base in field(one, src, "baselines").items():
-        out[f"predict_self_1step_{name}"] = _r(base["mse_percent"])
+    mean_key = f"model_mean_over_steps_1_to_{h}"
+    out = {"prediction_one_step": {"model": _r(one["mse_percent"]),
+                                   **{name: _r(base["mse_percent"]) for name, base in field(one, src, "baselines").items()},
+                                   "model_rmse_per_image_axis_px_lower_better": _r(one.get("px_rmse"))},
+           "prediction_multi_step": {mean_key: _r(field(steps, src, f"{h}/mean_to/mse_percent"))}}
+    ranges = {"prediction_one_step": {"model": _spread_at(doc, "self/one_step/mse_percent"),
+                                      "model_rmse_per_image_axis_px_lower_better": _spread_at(doc, "self/one_step/px_rmse")},
+              "prediction_multi_step": {mean_key: _spread_at(doc, f"self/multi_step/{h}/mean_to/mse_percent")}}
+    others, r_others = {}, {}
     for name, other in doc.get("others", {}).items():
-        out[f"predict_{name}_1step"] = _r(field(other, src, "one_step/mse_percent"))
-        ranges[f"predict_{name}_1step"] = _spread_at(doc, f"others/{name}/one_step/mse_percent")
+        cell = {"model": _r(field(other, src, "one_step/mse_percent"))}
+        r = {"model": _spread_at(doc, f"others/{name}/one_step/mse_percent")}
         for base, b in (other["one_step"].get("baselines") or {}).items():
-            out[f"predict_{name}_1step_{base}"] = _r(b.get("mse_percent"))
+            cell[base] = _r(b.get("mse_percent"))
         blend = ((other.get("variants") or {}).get("blend_cv") or {}).get("one_step")
         if blend:  # the model blended with constant velocity by their variances (docs/prediction.md)
-            out[f"predict_{name}_1step_blend_cv"] = _r(blend.get("mse_percent"))
-            ranges[f"predict_{name}_1step_blend_cv"] = _spread_at(doc, f"others/{name}/variants/blend_cv/one_step/mse_percent")
+            cell["blend_cv"] = _r(blend.get("mse_percent"))
+            r["blend_cv"] = _spread_at(doc, f"others/{name}/variants/blend_cv/one_step/mse_percent")
+        others[name], r_others[name] = cell, r
+    if others:
+        out["prediction_others"], ranges["prediction_others"] = others, r_others
     return out, ranges
 
 
 def imitation(doc: dict, src) -> tuple[dict, dict]:
     targets = field(doc, src, "targets")
     out, ranges = {}, {}
-    for target, controller, key in (("babbling", "model", "imitate_babbling"),
-                                    ("babbling", "cartesian", "imitate_babbling_cartesian"),
-                                    ("piano_human", "model", "imitate_piano")):
+    for target, controller, key, name in CLOSED_LOOP:
         res = targets.get(target, {}).get(controller)
-        out[key] = None if res is None else _r(res.get("mse_percent"))
-        ranges[key] = _spread_at(doc, f"targets/{target}/{controller}/mse_percent")
+        out.setdefault(key, {})[name] = None if res is None else _r(res.get("mse_percent"))
+        ranges.setdefault(key, {})[name] = _spread_at(doc, f"targets/{target}/{controller}/mse_percent")
         notes = (res or {}).get("notes")
         if notes is not None:
-            out[f"{key}_keys_recall"] = _r(notes.get("recall"))
-            ranges[f"{key}_keys_recall"] = _spread_at(doc, f"targets/{target}/{controller}/notes/recall")
-    return out, ranges
+            out[key][RECALL] = _r(notes.get("recall"))
+            ranges[key][RECALL] = _spread_at(doc, f"targets/{target}/{controller}/notes/recall")
+    return {"closed_loop": out}, {"closed_loop": ranges}
 
 
 def tracking(doc: dict, src) -> dict:
@@ -146,10 +160,11 @@ def tracking(doc: dict, src) -> dict:
     o = field(doc, src, "overall")
     h = doc.get("headline") if isinstance(doc.get("headline"), dict) else None
     if h is not None and "median_px" in h:
-        return {"median_px": _r(h["median_px"]), "p95_px": _r(h["p95_px"]),
-                "lost_in_view": _r(field(o, src, "lost_in_view"))}
-    return {"median_px": _r(field(o, src, "visible/median_px")), "p95_px": _r(field(o, src, "visible/p95_px")),
-            "lost_in_view": _r(field(o, src, "lost_in_view"))}
+        median, p95 = h["median_px"], h["p95_px"]
+    else:
+        median, p95 = field(o, src, "visible/median_px"), field(o, src, "visible/p95_px")
+    return {"median_px_lower_better": _r(median), "p95_px_lower_better": _r(p95),
+            "lost_in_view_share_lower_better": _r(field(o, src, "lost_in_view"))}
 
 
 def _leaves(d) -> int:
@@ -166,27 +181,17 @@ def _pruned(d: dict) -> dict:
     return out
 
 
-def headline(rec=None, pred=None, imi=None, trk=None, sources=("", "", "", ""), rows: str = "all") -> dict:
+def headline(rec=None, pred=None, imi=None, trk=None, sources=("", "", "", ""), rows: str = "scored") -> dict:
     """The headline values (medians over seeds) and, under ``range``, the min and max over
     seeds (repetitions for imitation) of every value that has more than one."""
     out: dict = {}
     ranges: dict = {}
-    if rec is not None:
-        values, r = reconstruction(rec, sources[0], rows)
-        out.update(values)
-        ranges.update(r)
-    table3, r3 = {}, {}
-    if pred is not None:
-        values, r = prediction(pred, sources[1])
-        table3.update(values)
-        r3.update(r)
-    if imi is not None:
-        values, r = imitation(imi, sources[2])
-        table3.update(values)
-        r3.update(r)
-    if table3:
-        out["table3"] = table3
-        ranges["table3"] = r3
+    for doc, fn, src in ((rec, lambda d, s: reconstruction(d, s, rows), sources[0]), (pred, prediction, sources[1]),
+                         (imi, imitation, sources[2])):
+        if doc is not None:
+            values, r = fn(doc, src)
+            out.update(values)
+            ranges.update(r)
     if trk is not None:
         out["tracking"] = tracking(trk, sources[3])
     ranges = _pruned(ranges)

@@ -19,7 +19,7 @@ SCRIPT = """\
 import json, pathlib, yaml
 p = yaml.safe_load(open("params.yaml"))
 pathlib.Path("metrics").mkdir(exist_ok=True)
-json.dump({"table4": {"forward": p["train"]["lr"] * 10}}, open("metrics/headline.json", "w"))
+json.dump({"cells": {"forward_model": p["train"]["lr"] * 10}}, open("metrics/headline.json", "w"))
 """
 
 DVC_YAML = """\
@@ -61,9 +61,9 @@ def test_an_experiment_keeps_its_headline_metrics(tmp_path):
     run(tmp_path, *dvc, "exp", "run", "-q", "-S", "train.lr=0.3", "--name", "lr03")
     rows = json.loads(run(tmp_path, *dvc, "exp", "show", "--json"))
     base = next(r for r in rows if r.get("name") == "main")  # rows[0] is the workspace
-    assert metrics_of(base) == {"metrics/headline.json": {"table4": {"forward": 1.0}}}
+    assert metrics_of(base) == {"metrics/headline.json": {"cells": {"forward_model": 1.0}}}
     exps = {e["name"]: e for e in base.get("experiments") or [] for e in e.get("revs", [])}
     assert "lr03" in exps, textwrap.shorten(json.dumps(rows), 400)
-    assert metrics_of(exps["lr03"]) == {"metrics/headline.json": {"table4": {"forward": 3.0}}}
+    assert metrics_of(exps["lr03"]) == {"metrics/headline.json": {"cells": {"forward_model": 3.0}}}
     diff = json.loads(run(tmp_path, *dvc, "exp", "diff", "main", "lr03", "--json"))
-    assert diff["metrics"]["metrics/headline.json"]["table4.forward"]["diff"] == pytest.approx(2.0)
+    assert diff["metrics"]["metrics/headline.json"]["cells.forward_model"]["diff"] == pytest.approx(2.0)

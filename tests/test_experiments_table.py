@@ -13,9 +13,10 @@ from pipeline import experiments as E
 
 MAKE = """import json, yaml
 p = yaml.safe_load(open("params.yaml"))
-json.dump({"table3": {"imitate_piano": p["train"]["epochs"] / 100}, "table2": {"complete": {"q": 0.1}},
-           "range": {"table3": {"imitate_piano": {"min": 0.0, "max": 1.0}}}, "tracking": {"p95_px": 3.0}},
-          open("metrics/headline.json", "w"))
+json.dump({"closed_loop": {"piano": {"model": p["train"]["epochs"] / 100}},
+           "cells": {"reconstruction_complete.q": 0.1}, "prediction_one_step": {"model": 0.05, "hold": 0.2},
+           "range": {"closed_loop": {"piano": {"model": {"min": 0.0, "max": 1.0}}}},
+           "tracking": {"p95_px_lower_better": 3.0}}, open("metrics/headline.json", "w"))
 """
 DVC_YAML = """stages:
   headline:
@@ -63,7 +64,9 @@ def test_two_experiments_beside_the_baseline_with_the_changed_params_only(tmp_pa
     assert header[:2] == ["experiment", "rev"]
     assert "cases.imitation.train" in header and "train.epochs" in header
     assert "train.lr" not in header  # the same in every row
-    assert "table3.imitate_piano" in header and "range.table3.imitate_piano.min" not in header
+    assert "closed_loop.piano.model" in header and "range.closed_loop.piano.model.min" not in header
+    assert "cells.reconstruction_complete.q" in header and "prediction_one_step.model" in header
+    assert "prediction_one_step.hold" not in header  # a model-free baseline: the same in every row
     assert len(header) < 40
     body = "\n".join(lines[2:])
     assert "no-imitation" in body and "longer" in body and "| 0.2 |" in body
@@ -72,10 +75,10 @@ def test_two_experiments_beside_the_baseline_with_the_changed_params_only(tmp_pa
 
 def test_the_table_keeps_the_params_that_differ():
     shown = [{"rev": "abc1234", "name": "main", "data": {"params": {"params.yaml": {"data": {"a": 1, "b": 2}}},
-                                                        "metrics": {E.HEADLINE: {"data": {"table3": {"x": 0.5}}}}},
+                                                        "metrics": {E.HEADLINE: {"data": {"closed_loop": {"x": 0.5}}}}},
               "experiments": [{"revs": [{"rev": "def5678", "name": "e1", "data": {
                   "params": {"params.yaml": {"data": {"a": 1, "b": 3}}},
-                  "metrics": {E.HEADLINE: {"data": {"table3": {"x": 0.25}}}}}}]}]}]
+                  "metrics": {E.HEADLINE: {"data": {"closed_loop": {"x": 0.25}}}}}}]}]}]
     header, cells = E.table(E.rows_of(shown), E.HEADLINE, E.DEFAULT_METRICS, False)
-    assert header == ["experiment", "rev", "b", "table3.x"]
+    assert header == ["experiment", "rev", "b", "closed_loop.x"]
     assert cells == [["main", "abc1234", "2", "0.5"], ["e1", "def5678", "3", "0.25"]]

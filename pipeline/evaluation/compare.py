@@ -39,7 +39,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--paper-row", action="append", default=[], metavar="LABEL=ROW",
                         help=f"compare LABEL with the paper's row ROW ({', '.join(PAPER)} or none)")
     parser.add_argument("--rows", default="auto", help="which scored row set of the metrics files (evaluate's key); "
-                                                       "auto: a test file's window, else the validation, else all")
+                                                       "auto: the set the first file names under 'scored' (evaluate.rows), else a "
+                                                       "test file's window, else the validation, else all")
     parser.add_argument("--title", default="Comparison with other methods (paper, Table 4)", help="the table's title")
     parser.add_argument("--out", default="reports/comparison.md", help="the table (markdown)")
     parser.add_argument("--json", default="reports/comparison.json", help="the table's cells (JSON)")
@@ -77,17 +78,19 @@ def _train_seconds(metrics: dict, metrics_path: Path) -> list[float]:
     return seconds
 
 
-AUTO_ORDER = "a test file's window (rows_<a>_<b>), else validation, else all"
+AUTO_ORDER = "the file's `scored` set, else a test file's window (rows_<a>_<b>), else validation, else all"
 
 
-def row_set(path, sets: dict, rows: str) -> str:
-    """The row set of ``scores`` to read: ``rows``, or with ``auto`` the first of AUTO_ORDER the
-    file has; a file without it is a DataError naming the file and the key."""
+def row_set(path, sets: dict, rows: str, scored: str | None = None) -> str:
+    """The row set of ``scores`` to read: ``rows``, or with ``auto`` the one the file names under
+    ``scored`` (``evaluate.rows``: what the headline, summary and report read), else the first
+    of AUTO_ORDER the file has; a file without it is a DataError naming the file and the key."""
     if rows != "auto":
         if rows not in sets:
             raise DataError(path, f"no row set {rows!r} under 'scores'; the file has {sorted(sets)}", column=f"scores/{rows}")
         return rows
-    chosen = next((k for k in sets if k.startswith("rows_")), None)
+    named = scored if isinstance(scored, str) and scored in sets else None  # evaluate.rows, as every reader
+    chosen = named or next((k for k in sets if k.startswith("rows_")), None)
     chosen = chosen or next((k for k in ("validation", "all") if k in sets), None)
     if chosen is None:
         raise DataError(path, f"no row set to score under 'scores' (expected {AUTO_ORDER}); the file has {sorted(sets)}",
@@ -117,7 +120,7 @@ def model_row(label: str, path, rows: str, paper_row: str | None) -> dict:
     if not isinstance(sets, dict):
         raise DataError(path, f"'scores' is {type(sets).__name__}, expected an object of row sets (evaluate's metrics)",
                         column="scores")
-    rows = row_set(path, sets, rows)
+    rows = row_set(path, sets, rows, metrics.get("scored"))
     block = sets[rows]
     per_seed = {case: _per_seed(path, block, rows, case) for case in CASES}
     seeds = metrics.get("seeds", [])

@@ -39,6 +39,14 @@ def add_arguments(parser) -> None:
     parser.add_argument("--normalisation", help="normalisation.json of the dataset: errors in degrees, pixels, deg/s too")
 
 
+def scored_set(sets: dict, rows: str) -> str:
+    """The row set that every reader of the metrics scores (written as ``scored``): the
+    window's when ``evaluate.rows`` is ``window`` and the file is sequential, else all."""
+    if rows == "window":
+        return next((k for k in sets if k.startswith("rows_")), "all")
+    return "all"
+
+
 def row_sets(rows: np.ndarray, meta: dict, window) -> dict[str, np.ndarray]:
     """Which rows are scored: all, and on a sequential file the authors' window too."""
     sets = {"all": np.arange(len(rows))}
@@ -77,7 +85,9 @@ def markdown(result: dict) -> str:
     by_name = {s.name: s for s in SCORES}
     for set_name, block in result["scores"].items():
         n = result["seeds"]
-        lines += [f"### Rows scored: {set_name} ({block['rows']} rows, {len(n)} seed(s))", "",
+        scored = " (the scored set: `scored`, what the headline, summary and report read)" \
+            if set_name == result.get("scored") else ""
+        lines += [f"### Rows scored: {set_name} ({block['rows']} rows, {len(n)} seed(s)){scored}", "",
                   "MSE% = mean squared error on the [-1, 1] scale / 4 x 100; "
                   + ("median [Q1; Q3] over seeds." if len(n) > 1 else "one seed."), "",
                   "**Table 2: reconstruction** (input: complete / vision only; scored on each modality)", "",
@@ -231,7 +241,7 @@ def split_result(args, prm, norm) -> dict:
     protocol = {"by": meta.get("fragments") and "fragments" or "samples", "folds": len(names),
                 "seeds_per_fold": len(folds[names[0]]["seeds"])}
     result = {"test": {"path": str(root), "splits": names}, "seeds": seeds_all, "checkpoints": ckpts,
-              "paper": {s.name: s.paper for s in SCORES},
+              "paper": {s.name: s.paper for s in SCORES}, "scored": "validation",
               "scores": {"validation": score_block(range(total), pooled, units_all)},
               "validation": validation_summary(folds, protocol)}
     if prediction:
@@ -246,7 +256,7 @@ def single_result(args, prm, norm, test_path, models) -> dict:
     seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
     described = {k: v for k, v in meta.items() if k != "features"}  # the table's schema is the table's, not a score's
     result = {"test": {"path": str(test_path), **described}, "seeds": seeds, "checkpoints": [str(p) for p in paths],
-              "paper": {s.name: s.paper for s in SCORES},
+              "paper": {s.name: s.paper for s in SCORES}, "scored": scored_set(sets, prm.evaluate.rows),
               "scores": {k: score_block(idx, per_seed[k], units[k]) for k, idx in sets.items()}}
     for k in result["scores"]:
         result["scores"][k]["margins"] = margins({n: v["median"] for n, v in result["scores"][k]["summary"].items()})
@@ -256,7 +266,8 @@ def single_result(args, prm, norm, test_path, models) -> dict:
 
 
 def headline(result: dict) -> dict:
-    """The 13 cells (the validation's fold means, or the medians on the test file's window),
+    """The 13 cells (the validation's fold means, or the medians on the scored row set: the
+    test file's window with the study's evaluate.rows),
     the worst cell's margin to the paper, and the one-step prediction of self beside hold and
     constant velocity: a few tens of numbers for `dvc exp show`."""
     if "validation" in result:
@@ -264,7 +275,7 @@ def headline(result: dict) -> dict:
         out = {"protocol": f"{val['protocol']['folds']} folds by {val['protocol']['by']}",
                "cells": {k: round(v, 4) for k, v in val["mean"].items()}, "margins": val["margins"]}
     else:
-        name = next((k for k in result["scores"] if k.startswith("rows_")), "all")
+        name = result.get("scored", "all")  # evaluate.rows: the row set every reader scores
         block = result["scores"][name]
         out = {"protocol": f"test file, {name}",
                "cells": {k: round(v["median"], 4) for k, v in block["summary"].items()}, "margins": block["margins"]}

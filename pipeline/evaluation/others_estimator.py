@@ -133,7 +133,7 @@ def score(names, fitted: Fitted, now, before, means, stds, truths, horizons, sco
                 continue
             pred, sd = estimate(name, fitted, n, now[ok], before[ok], mean[ok], std[ok])
             per_step.append(score_fn(pred, sd, truth[ok]))
-        base = lambda h: {b: {k: (r[h - 1] or {}).get(k) for k in ("mse_percent", "px_mean")} for b, r in baselines.items()}
+        base = lambda h: {b: {k: (r[h - 1] or {}).get(k) for k in ("mse_percent", "px_mean", "px_rmse")} for b, r in baselines.items()}
         multi = {}
         for h in horizons:
             got = [s for s in per_step[:h] if s is not None]

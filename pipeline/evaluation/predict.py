@@ -208,18 +208,29 @@ def scores(pred: np.ndarray, std: np.ndarray, truth: np.ndarray, half: np.ndarra
             "rows": int(len(pred))}
 
 
-def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation) -> dict:
+def within_swing(table: pd.DataFrame, cycle_of: pd.Series, norm: Normalisation, seq: Sequence | None = None) -> dict:
     """Scores per step ahead over the rollouts whose predicted sample is still in the babbling
     cycle (swing) of the start: the part of the future that the present can tell (the paper's
-    Fig. 6 starts 2 steps into a swing and follows it)."""
+    Fig. 6 starts 2 steps into a swing and follows it). With ``seq`` (the source's sequence),
+    holding still and constant velocity scored on the same rollouts, under ``baselines``."""
     half, lo = norm.half_range[V_T.slice], norm.lo[V_T.slice]
     same = cycle_of.reindex(table["start"]).to_numpy() == cycle_of.reindex(table["sample"]).to_numpy()
     out = {}
     for n, part in table[same].groupby("step"):
         to_unit = lambda k: (part[[f"{k}.{c}" for c in V_NAMES]].to_numpy() - lo) / half - 1.0
-        out[str(int(n))] = {k: v for k, v in scores(to_unit("mean"), part[[f"std.{c}" for c in V_NAMES]].to_numpy() / half,
-                                                   to_unit("true"), half).items()}
+        truth = to_unit("true")
+        out[str(int(n))] = scores(to_unit("mean"), part[[f"std.{c}" for c in V_NAMES]].to_numpy() / half, truth, half)
+        if seq is not None:
+            at = np.searchsorted(seq.starts, part["start"].to_numpy())
+            now = seq.inputs[at, V_T.slice].astype(np.float64)
+            before = seq.inputs[at, V_PREV.slice].astype(np.float64)
+            out[str(int(n))]["baselines"] = {
+                name: {k: v for k, v in scores(g, np.zeros_like(g), truth, half).items() if k in BASELINE_KEYS}
+                for name, guess in BASELINES.items() for g in [guess(now, before, int(n))]}
     return out
+
+
+BASELINE_KEYS = ("mse_percent", "px_mean", "px_rmse")  # what a baseline's entry holds
 
 
 def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray, norm: Normalisation,
@@ -269,11 +280,11 @@ def predict_source(fn, seq: Sequence, cfg: PredictConfig, shift_mask: np.ndarray
         multi[str(h)] = {**(at_h or {"rows": 0}),
                          "mean_to": {k: float(np.mean([s[k] for s in got])) for k in
                                      ("mse_percent", "px_mean", "px_rmse", "std_px_mean")},
-                         "baselines": {name: {k: (r[h - 1] or {}).get(k) for k in ("mse_percent", "px_mean")}
+                         "baselines": {name: {k: (r[h - 1] or {}).get(k) for k in BASELINE_KEYS}
                                        for name, r in refs.items()}}
     table = pd.concat(tables_, ignore_index=True)
     one = table[table["step"] == 1].drop(columns=["start", "step"]).reset_index(drop=True)
-    base1 = {name: {k: r[0][k] for k in ("mse_percent", "px_mean")} for name, r in refs.items()}
+    base1 = {name: {k: r[0][k] for k in BASELINE_KEYS} for name, r in refs.items()}
     metrics = {"starts": int(len(seq.starts)), "one_step": {**per_step[0], "baselines": base1}, "multi_step": multi}
     if cfg.variants and fitted is not None:
         metrics["variants"] = others_estimator.score(
@@ -309,7 +320,7 @@ def predict_seed(prm, cfg: PredictConfig, path, args, norm: Normalisation, rows,
                 one, v_true[seq.name], seq, norm.lo[V_T.slice], norm.half_range[V_T.slice], fitted, cfg.variants)
         if seq.name == "self":
             if "self" in v_true:
-                metrics["within_swing"] = within_swing(multi, v_true["self"]["cycle"], norm)
+                metrics["within_swing"] = within_swing(multi, v_true["self"]["cycle"], norm, seq)
             result["self"] = metrics
         else:
             outside = np.abs(seq.v) > 1.0  # beyond the babbled tracked range on some channel

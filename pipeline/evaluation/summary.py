@@ -22,8 +22,10 @@ from pathlib import Path
 from pipeline import seeds as S
 from pipeline.errors import DataError
 from pipeline.io import field, read_json, write_json, write_text
+from pipeline.metrics import scored_rows
 from pipeline.paper import TABLE3 as PAPER  # the paper's Table 3: (MSE%, the unit figure it gives)
 from pipeline.paper import TABLE3_LABELS as MODALITY_NAMES  # its row labels
+from pipeline.paper import IMITATION_PROTOCOL
 from pipeline.capture.agents import check_name
 
 log = logging.getLogger(__name__)
@@ -31,7 +33,11 @@ log = logging.getLogger(__name__)
 
 # the paper's others' rows (Table 3), by observed agent (pipeline/capture/agents); any other agent
 # scored gets a row of its own, with no paper number
-OTHERS_LABELS = {"piano_human": "Piano playing", "free_motion": "Free motion (the paper: Imperial-PRL-KSC)"}
+OTHERS_LABELS = {"piano_human": "Piano playing", "free_motion": "Free motion"}
+OTHERS_PROTOCOL = ("the paper's others' data were Kinect 3D positions of a person with one coordinate dropped (free "
+                   "motion: the Imperial-PRL KSC dataset); ours are simulated agents seen through the robot's eyes "
+                   "and tracked, on paths built inside the babbled range")
+PX = "px RMSE per image axis"  # the paper's pixel figures are RMS values (e = sqrt(MSE% / 100) x range)
 
 NO_PAPER = (None, "")  # a row the paper has no number for
 
@@ -102,7 +108,7 @@ def real_cells(study: dict | None) -> tuple[dict, str]:
         cells = dict(study["validation"].get("mean", {}))
         what = "the real-data study: mean over its validation folds"
     else:
-        name = next((k for k in study.get("scores", {}) if k.startswith("rows_")), "all")
+        name = study.get("scored") or next((k for k in study.get("scores", {}) if k.startswith("rows_")), "all")
         cells = {k: v["median"] for k, v in study.get("scores", {}).get(name, {}).get("summary", {}).items()}
         what = f"the real-data study: median on the authors' test file ({name})"
     one = (study.get("prediction") or {}).get("one_step", {}).get("median")
@@ -192,17 +198,28 @@ def _reconstruction_rows(t: _Table, reconstruction, src) -> None:
             if reconstruction is None:
                 t.add(task, name, PAPER[tag][m], None, scale=m)
                 continue
-            block = field(reconstruction, src, "scores/all")
+            scored = scored_rows(reconstruction, src)
+            block = field(reconstruction, src, f"scores/{scored}")
             score = field(block, src, "summary").get(f"{tag}.{m}")
             if score is None:
-                raise DataError(src, f"no score '{tag}.{m}' in scores.all.summary", column=f"{tag}.{m}")
+                raise DataError(src, f"no score '{tag}.{m}' in scores.{scored}.summary", column=f"{tag}.{m}")
             units = ""
             phys = block.get("physical", {}).get(f"{tag.split('_')[1]}.{m}")
             if phys:
-                units = f"{phys['mae']:.2f} {phys['unit']} (MAE)"
+                units = f"{phys['rmse']:.2f} {phys['unit']} RMSE" + (" per image axis" if m == "v" else "")
             row = t.add(task, name, PAPER[tag][m], score["median"], units, scale=m,
                         seeds=(block.get("per_seed") or {}).get(f"{tag}.{m}"))
             row["cell"] = f"{tag}.{m}"
+
+
+def _px(entry: dict, per_eye: bool = False) -> str:
+    """The px RMSE per image axis of a scored entry ('2.1 px RMSE per image axis'). ``per_eye``:
+    the entry's ``px_rmse`` is the RMS of the per-eye Euclidean distance (imitate's), whose square
+    is the sum of the two axes', so per axis it is divided by sqrt(2)."""
+    x = entry.get("px_rmse")
+    if x is None:
+        return "-"
+    return f"{x / (2 ** 0.5 if per_eye else 1):.1f} {PX}"
 
 
 def _self_rows(t: _Table, prediction, src) -> None:
@@ -212,7 +229,7 @@ def _self_rows(t: _Table, prediction, src) -> None:
         t.add(task, "Multi-step (50 steps)", paper["multi_step_50"], None, scale="prediction")
         return
     one = field(prediction, src, "self/one_step")
-    row = t.add(task, "Single step", paper["one_step"], one["mse_percent"], f"{one['px_mean']:.1f} px",
+    row = t.add(task, "Single step", paper["one_step"], one["mse_percent"], _px(one),
                 baselines=_baselines(one.get("baselines"), prediction, "self/one_step/baselines"), scale="prediction",
                 seeds=per_seed(prediction, "self/one_step/mse_percent"))
     _calibration(row, one)
@@ -224,9 +241,12 @@ def _self_rows(t: _Table, prediction, src) -> None:
     m = steps[h]
     row = t.add(task, f"Multi-step ({h} steps: mean over steps 1-{h}; at step {h})", paper["multi_step_50"],
                 m["mean_to"]["mse_percent"],
-                f"{m['mean_to']['px_mean']:.1f} px; at step {h}: {m['mse_percent']:.2f} % ({m['px_mean']:.1f} px)",
+                f"{_px(m['mean_to'])}; at step {h}: {m['mse_percent']:.2f} % ({_px(m)})",
                 baselines=_baselines(m.get("baselines"), prediction, f"self/multi_step/{h}/baselines"), scale="prediction",
                 seeds=per_seed(prediction, f"self/multi_step/{h}/mean_to/mse_percent"))
+    row["protocol"] = (f"ours: every start of the test split ({field(prediction, src, 'self').get('starts', '?')} "
+                       f"rollouts), the mean over steps 1-{h} (and at step {h}); the paper: one rollout started 2 "
+                       "samples into one swing (its Fig. 6)")
     if row["baselines"]:  # the baselines are scored at step h: compare them with ours at step h
         at_h = [x for x in per_seed(prediction, f"self/multi_step/{h}/mse_percent") if x is not None] or [m["mse_percent"]]
         verdicts = {k: S.verdict(at_h, b["seeds"] if len(b["seeds"]) == len(at_h) > 1 and None not in b["seeds"]
@@ -248,7 +268,7 @@ def _others_rows(t: _Table, prediction, src) -> None:
         if other is None:
             t.add(task, label, paper, None, scale="prediction")
             continue
-        units = f"{other['one_step']['px_mean']:.1f} px"
+        units = _px(other["one_step"])
         outside = (other.get("outside_babbled_range") or {}).get("share")
         if outside is not None:
             units += f"; {100 * outside:.1f} % of samples outside the babbled range"
@@ -257,6 +277,7 @@ def _others_rows(t: _Table, prediction, src) -> None:
                                          f"others/{name}/one_step/baselines"), scale="prediction",
                     seeds=per_seed(prediction, f"others/{name}/one_step/mse_percent"))
         row["outside_babbled_range"] = outside
+        row["protocol"] = OTHERS_PROTOCOL + (f" ({100 * outside:.1f} % of the samples outside it)" if outside is not None else "")
         _calibration(row, other["one_step"])
         blend = ((other.get("variants") or {}).get("blend_cv") or {}).get("one_step")
         if blend and blend.get("mse_percent") is not None:  # the measured variant that uses the model's uncertainty
@@ -266,13 +287,32 @@ def _others_rows(t: _Table, prediction, src) -> None:
                 base["damped_cv"] = {"mse_percent": damped["mse_percent"], "px_mean": damped.get("px_mean"),
                                      "seeds": per_seed(prediction, f"others/{name}/variants/damped_cv/one_step/mse_percent")}
             t.add(task, f"{label}: the model blended with constant velocity (blend_cv)", paper, blend["mse_percent"],
-                  f"{blend.get('px_mean', float('nan')):.1f} px", baselines=base, scale="prediction",
+                  _px(blend), baselines=base, scale="prediction",
                   seeds=per_seed(prediction, f"others/{name}/variants/blend_cv/one_step/mse_percent"))
 
 
 IMITATION_ROWS = (("babbling", "model", "Motor babbling targets", "babbling"),
                   ("piano_human", "model", "Playing keys (piano-human demonstration)", "piano_human"),
                   ("babbling", "cartesian", "Motor babbling targets, Cartesian baseline", "babbling_cartesian"))
+
+
+def _imitation_protocol(imitation: dict, target: str, controller: str) -> str | None:
+    """How an imitation row was run against how the paper ran it, from imitation.json."""
+    runs = imitation["targets"][target]
+    res, model = runs[controller], runs.get("model") or {}
+    if controller == "cartesian":
+        out = f"ours, not the iCub's controller; the paper's {PAPER['imitation']['babbling_cartesian'][0]} % is " \
+              f"{IMITATION_PROTOCOL['cartesian']}"
+        if res.get("steps") is not None and model.get("steps") is not None and res["steps"] < model["steps"]:
+            out += (f"; scored on {res['steps']} of {res.get('steps_run', '?')} steps (the model's loop: "
+                    f"{model['steps']}): a step the IK cannot reach is skipped and not scored")
+        return out
+    demo = (res.get("notes") or {}).get("demonstrated")
+    if demo:
+        reps = len(imitation.get("seeds") or []) or 1
+        return (f"the paper: {IMITATION_PROTOCOL['piano_runs']} runs on {IMITATION_PROTOCOL['piano_keys']} keys; "
+                f"ours: one repetition per seed ({reps}) of a {len(demo)}-note melody on {len(set(demo))} keys")
+    return None
 
 
 def _imitation_rows(t: _Table, imitation) -> None:
@@ -283,7 +323,7 @@ def _imitation_rows(t: _Table, imitation) -> None:
             t.add(task, label, PAPER["imitation"][paper], None, scale="imitation")
             continue
         runs = imitation["targets"][target]
-        units = f"{res['px_mean']:.1f} px"
+        units = _px(res, per_eye=True)
         notes = res.get("notes")
         if notes:
             f2 = lambda x: "n/a" if x is None else f"{x:.2f}"  # precision is undefined when nothing is played
@@ -307,6 +347,7 @@ def _imitation_rows(t: _Table, imitation) -> None:
         row = t.add(task, label, PAPER["imitation"][paper], res["mse_percent"], units, versus, beside, scale="imitation",
                     seeds=per_seed(imitation, f"targets/{target}/{controller}/mse_percent"))
         row["versus_seeds"] = versus_seeds
+        row["protocol"] = _imitation_protocol(imitation, target, controller)
         for k, v in runs.items():  # keys hit by the baselines too
             if k != controller and isinstance(v, dict) and (v.get("notes") or {}).get("recall") is not None \
                     and k in row["baselines"]:
@@ -375,6 +416,15 @@ def _ours(r: dict) -> str:
     return f"{r['ours']:.2f} %"
 
 
+def protocol_lines(table: list[dict]) -> list[str]:
+    """Where a row's protocol differs from the paper's, said under the table (``protocol``)."""
+    rows = [r for r in table if r.get("protocol") and r.get("ours") is not None]
+    if not rows:
+        return []
+    return ["", "Where a row's protocol is not the paper's:", "",
+            *[f"- {r['task']}, {r['measure']}: {r['protocol']}." for r in rows]]
+
+
 def markdown(table: list[dict]) -> str:
     lines = ["# Accuracy summary (the paper's Table 3)", "",
              "MSE% = mean squared error on the [-1, 1] scale / 4 x 100 (relative to the dataset's "
@@ -425,6 +475,7 @@ def markdown(table: list[dict]) -> str:
                       f"{len(easier)} of {len(paired)} cells (sim / real {ratios[0]:.2f} to {ratios[-1]:.2f}, median "
                       f"{ratios[len(ratios) // 2]:.2f}): where the ratio is under 1 the simulated robot is easier "
                       "than the real one, and its figure says less about the robot than the real-data cell does."]
+    lines += protocol_lines(table)
     calib = [r for r in scored if r.get("within_1std")]
     if calib:
         lines += ["", "Calibration of the one-step prediction: share of true values inside the predicted "

@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pipeline.paper import TABLE3 as T3
+from pipeline.paper import IMITATION_PROTOCOL as PROTOCOL, TABLE3 as T3
 from pipeline.report import inputs as I
 
 
@@ -35,6 +35,10 @@ def demote(md: str, levels: int = 2) -> str:
     return re.sub(r"^(#+) ", lambda m: "#" * min(len(m.group(1)) + levels, 6) + " ", md, flags=re.M)
 
 
+DEPARTURES = Path(__file__).resolve().parents[2] / "docs" / "departures.md"  # where we depart from the paper
+DEPARTURES_TEXT = "`docs/departures.md`"
+
+
 class Page:
     def __init__(self, path):
         self.path = Path(path)
@@ -42,6 +46,10 @@ class Page:
 
     def rel(self, target) -> str:
         return os.path.relpath(Path(target), self.path.parent).replace(os.sep, "/")
+
+    def departures(self, anchor: str = "") -> str:
+        """A link to docs/departures.md (at ``anchor``) from the page."""
+        return f"[docs/departures.md{anchor}]({self.rel(DEPARTURES)}{anchor})"
 
     def section(self, title: str) -> Section:
         s = Section(title)
@@ -132,10 +140,23 @@ def tracking_table(m: dict, path) -> list[str]:
 
 
 def _pair(s: dict | None, nd: int = 3) -> str:
-    """MSE% and px of a scored entry: '0.047 % (6.10 px)'."""
+    """MSE% and the px RMSE per image axis of a scored entry: '0.047 % (1.93 px)' (the
+    paper's pixel figures are RMS values: e = sqrt(MSE% / 100) x range)."""
     if not s or s.get("mse_percent") is None:
         return "-"
-    return f"{f2(s['mse_percent'], nd)} % ({f2(s.get('px_mean'))} px)"
+    return f"{f2(s['mse_percent'], nd)} % ({f2(s.get('px_rmse'))} px)"
+
+
+def per_axis(s: dict | None) -> dict | None:
+    """An imitation entry with ``px_rmse`` per image axis: imitate's ``px_rmse`` is the RMS of
+    the per-eye Euclidean distance, whose square is the sum of the two axes' squares, so the
+    RMS per axis is it divided by sqrt(2)."""
+    if not s:
+        return s
+    return {**s, "px_rmse": None if s.get("px_rmse") is None else s["px_rmse"] / math.sqrt(2)}
+
+
+PX = "px RMSE per image axis"
 
 
 def against_baselines(model: dict, baselines: dict) -> str:
@@ -187,15 +208,16 @@ def prediction_rows(m: dict, path) -> list[dict]:
     return rows
 
 
-def prediction_table(m: dict, path, babbling: dict | None = None, real: bool = False) -> list[str]:
+def prediction_table(m: dict, path, babbling: dict | None = None, real: bool = False,
+                     departures: str = DEPARTURES_TEXT) -> list[str]:
     """Every prediction row with its hold-still and constant-velocity baselines; against the
     paper, a verdict only where the scale is checked (or ``real``: the authors' own data)."""
     from pipeline.report import verdicts as VD
 
     vision = VD.checks(babbling, ("v",))
-    lines = ["| source | steps ahead | model, MSE% (px per eye) | hold still | constant velocity | model against the "
-             "baselines | predicted std (px) | model, mean over steps 1..n | paper (real iCub) | against the paper |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [f"| source | steps ahead | model, MSE% ({PX}) | hold still | constant velocity | model against the "
+             "baselines | predicted std (px, calibrated) | model, mean over steps 1..n | paper (real iCub) | "
+             "against the paper |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in prediction_rows(m, path):
         b = r["baselines"]
         cells = [_pair(b.get(n)) if b.get(n) else "not in the metrics file" for n in PREDICTION_BASELINES]
@@ -214,30 +236,57 @@ def prediction_table(m: dict, path, babbling: dict | None = None, real: bool = F
                      f"{_pair(r.get('mean_to'))} | {paper} | {verdict} |")
     lines += ["", "Hold still: the hand stays where it is now (v_k); constant velocity: it keeps its last step's "
                   "velocity (v_k + n (v_k - v_{k-1})); neither uses a model. MSE% on the robot's own [-1, 1] scale "
-                  "of the 4 image coordinates; px: mean Euclidean distance per eye."]
+                  f"of the 4 image coordinates; px: the RMSE per image axis, the paper's pixel unit. "
+                  + protocol_notes(m, path, real, departures)]
     return lines
 
 
-def swing_table(multi, cycles) -> list[str]:
-    """Within the swing in progress (the predicted sample in the start's babbling cycle, as
-    the paper's Fig. 6 follows one swing): per step ahead, the model beside holding still and
-    constant velocity, px per eye, computed from the rollouts table and the frames' cycles."""
-    import numpy as np
+def protocol_notes(m: dict, path, real: bool = False, departures: str = DEPARTURES_TEXT) -> str:
+    """How the prediction rows beside the paper's were scored, against how the paper scored
+    its own, read from prediction.json (docs/prediction.md)."""
+    multi = (m.get("self") or {}).get("multi_step") or {}
+    far = max((int(h) for h, v in multi.items() if (v or {}).get("rows")), default=None)
+    starts = (m.get("self") or {}).get("starts")
+    notes = []
+    if far is not None:
+        notes.append(f"**{far} steps:** ours is every start of the test split ({starts if starts is not None else '?'} "
+                     f"rollouts), scored as the mean over steps 1-{far} (and at step {far} beside); the paper's "
+                     f"{far}-step figure follows one rollout started 2 samples into one swing (its Fig. 6).")
+    cal = m.get("calibration") if isinstance(m.get("calibration"), dict) else None
+    scales = [x for seed in (m.get("per_seed") or {}).values() for x in
+              (((seed or {}).get("calibration") or {}).get("std_scale") or {}).values()]
+    if (m.get("params") or {}).get("calibrate") or cal or scales:
+        rng = f" by {min(scales):.2f}-{max(scales):.2f} per channel and seed" if scales else ""
+        notes.append(f"**The predicted std** (its column, the figures' bands) is rescaled after training{rng} "
+                     "(`predict.calibrate`: a factor per v channel fitted to 68 % coverage of the one-step errors on "
+                     f"the training pairs), a departure from the paper ({departures}).")
+    others = m.get("others") or {}
+    if others and not real:
+        shares = {n: (o.get("outside_babbled_range") or {}).get("share") for n, o in others.items()}
+        out = ", ".join(f"{n} {100 * x:.1f} %" for n, x in shares.items() if x is not None)
+        notes.append("**Others' data:** the paper's were Kinect 3D positions of a person with one coordinate dropped "
+                     "(a coarse projection to the two eyes; free motion: the Imperial-PRL KSC dataset); ours are "
+                     "simulated agents seen through the robot's eyes and tracked, on paths built inside the babbled "
+                     "range" + (f" (samples outside it: {out})" if out else "") + ", so neither row is the paper's "
+                     "dataset.")
+    return " ".join(notes)
 
-    from pipeline.report.figures import baseline_curves
 
-    d = multi[multi["source"].astype(str) == "self"].reset_index(drop=True)
-    c = cycles.set_index("sample")["cycle"]
-    same = c.reindex(d["start"]).to_numpy() == c.reindex(d["sample"]).to_numpy()
-    cur = baseline_curves(d, same)
-    lines = ["| steps ahead | rollouts | model (px per eye) | hold still | constant velocity | model against the "
+def swing_table(m: dict, path) -> list[str]:
+    """Within the swing in progress (the predicted sample in the start's babbling cycle, as the
+    paper's Fig. 6 follows one swing): per step ahead, the model beside holding still and
+    constant velocity on the same rollouts, from prediction.json's ``self.within_swing`` (the
+    median over seeds of each seed's scores), px RMSE per image axis."""
+    ws = (m.get("self") or {}).get("within_swing")
+    if not isinstance(ws, dict) or not ws:
+        return []
+    lines = [f"| steps ahead | rollouts | model, MSE% ({PX}) | hold still | constant velocity | model against the "
              "baselines |", "|---|---|---|---|---|---|"]
-    for i, n in enumerate(cur["step"]):
-        b = {k: {"mse_percent": cur[k][i]} for k in PREDICTION_BASELINES}
-        lines.append(f"| {n} | {cur['rows'][i]} | {f2(cur['model'][i])} | {f2(cur['hold'][i])} | "
-                     f"{f2(cur['constant_velocity'][i])} | "
-                     f"{against_baselines({'mse_percent': cur['model'][i]}, b)} |")
-    return lines if len(cur["step"]) else []
+    for n, e in sorted(ws.items(), key=lambda kv: int(kv[0])):
+        b = e.get("baselines") or {}
+        cells = [_pair(b.get(k)) if b.get(k) else "not in the metrics file" for k in PREDICTION_BASELINES]
+        lines.append(f"| {n} | {e.get('rows', '?')} | {_pair(e)} | {' | '.join(cells)} | {against_baselines(e, b)} |")
+    return lines
 
 
 def imitation_table(m: dict, path, babbling: dict | None = None) -> list[str]:
@@ -247,9 +296,9 @@ def imitation_table(m: dict, path, babbling: dict | None = None) -> list[str]:
 
     vision = VD.checks(babbling, ("v",))
     paper = m.get("paper", {})
-    lines = ["| target | controller | vs the tracked hand: MSE% (px per eye) | vs ground truth: MSE% (px per eye) | "
-             "steps | keys (matched of demonstrated; played) | the model against it (tracked / ground truth) | "
-             "paper MSE% (real iCub) | against the paper |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = [f"| target | controller | vs the tracked hand: MSE% ({PX}) | vs ground truth: MSE% ({PX}) | "
+             "steps scored (of run) | keys (matched of demonstrated; played) | the model against it (tracked / "
+             "ground truth) | paper MSE% (real iCub) | against the paper |", "|---|---|---|---|---|---|---|---|---|"]
     for target, block in I.get(m, path, "targets").items():
         if block.get("status") == "not run":
             lines.append(f"| {target} | - | not run: {block.get('reason', '')} | | | | | | |")
@@ -273,11 +322,55 @@ def imitation_table(m: dict, path, babbling: dict | None = None) -> list[str]:
             p = paper.get(target, {}).get(ctrl)
             unit = T3["imitation"].get(target if ctrl == "model" else f"{target}_{ctrl}", (None, ""))[1]
             p_txt = "-" if p is None else (f"{p}{f' ({unit})' if unit else ''}, the paper's model" if ctrl == "model"
-                                           else f"{p}{f' ({unit})' if unit else ''}, the iCub's own Cartesian controller")
+                                           else f"{p}{f' ({unit})' if unit else ''}, {PROTOCOL['cartesian']}")
             verdict = "-" if p is None else VD.versus_paper(s.get("mse_percent"), p, vision, "Table 3")
-            lines.append(f"| {target} | {I.controller_label(ctrl)} | {_pair(s)} | {_pair(gt)} | {s.get('steps', '-')} | "
-                         f"{notes} | {vs} | {p_txt} | {verdict} |")
-    return lines
+            if p is not None and ctrl != "model":
+                verdict = "not like for like: another controller than the paper's"
+            run = s.get("steps_run")
+            steps = f"{s.get('steps', '-')}" + (f" of {run}" if run is not None else "")
+            lines.append(f"| {target} | {I.controller_label(ctrl)} | {_pair(per_axis(s))} | {_pair(per_axis(gt))} | "
+                         f"{steps} | {notes} | {vs} | {p_txt} | {verdict} |")
+    return lines + ["", *imitation_protocol(m, path)]
+
+
+def _skips(s: dict) -> str:
+    reasons: dict[str, int] = {}
+    for k in s.get("skipped") or []:
+        reasons[k.get("reason", "?")] = reasons.get(k.get("reason", "?"), 0) + 1
+    return ", ".join(f"{n} {r}" for r, n in reasons.items())
+
+
+def imitation_protocol(m: dict, path) -> list[str]:
+    """How each imitation row was run and scored against how the paper ran its own, read from
+    imitation.json: the steps each controller is scored on, the piano's repetitions and keys,
+    and whose Cartesian controller the paper's 1.07 % is."""
+    targets = I.get(m, path, "targets")
+    notes = []
+    for target, block in targets.items():
+        if not isinstance(block, dict) or block.get("status") == "not run":
+            continue
+        model = block.get("model") or {}
+        fewer = [f"{I.controller_label(c)} on {s.get('steps')} of {s.get('steps_run')} steps"
+                 + (f" (the first repetition's skips: {_skips(s)})" if _skips(s) else "")
+                 for c, s in block.items() if isinstance(s, dict) and s.get("steps") is not None
+                 and model.get("steps") is not None and s["steps"] < model["steps"]]
+        if fewer:
+            notes.append(f"**Steps scored, {target}:** a skipped step (the target lost, out of the image, or out of "
+                         "reach for the Cartesian controller's IK) holds the arm still and is not scored, so these rows are scored on fewer steps "
+                         f"than the model's {model['steps']}: " + "; ".join(fewer) + ".")
+    piano = (targets.get("piano_human") or {}).get("model") or {}
+    demo = (piano.get("notes") or {}).get("demonstrated")
+    if demo:
+        reps = len(m.get("seeds") or []) or 1
+        notes.append(f"**The piano:** the paper ran its demonstration {PROTOCOL['piano_runs']} times, a person playing "
+                     f"{PROTOCOL['piano_keys']} keys; ours is one repetition per seed ({reps}, each with its own "
+                     f"tracker-noise stream) of a melody of {len(demo)} notes on {len(set(demo))} keys "
+                     f"({' '.join(str(x) for x in demo)}).")
+    if any(isinstance(b, dict) and "cartesian" in b for b in targets.values()):
+        notes.append("**The Cartesian controller** here is ours (triangulation of the tracked target and damped "
+                     "least-squares IK in the simulator, docs/imitation.md), not the iCub's; the paper's 1.07 % is "
+                     f"{PROTOCOL['cartesian']}, so that row is no like-for-like comparison of controllers.")
+    return [" ".join(notes)] if notes else []
 
 
 def recordings_table(page: Page, recs: dict[str, tuple[Path, str]]) -> list[str]:

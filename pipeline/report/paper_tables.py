@@ -50,11 +50,16 @@ def _paper_units(name: str) -> str:
 
 
 def simulated_scores(rec: dict, path, babbling: dict | None) -> list[str]:
-    """Table 2 and Table 4's cases of the main pipeline's model, with the paper's beside."""
-    block = I.get(rec, path, "scores/all")
+    """Table 2 and Table 4's cases of the main pipeline's model, with the paper's beside: MSE%,
+    and the error in units as the paper gives it (an RMS error: its text's degrees, pixels per
+    image axis, deg/s; ours the RMSE over the same channels), on the scored row set."""
+    from pipeline.metrics import scored_rows
+
+    scored = scored_rows(rec, path)
+    block = I.get(rec, path, f"scores/{scored}")
     summ, ph = block["summary"], block.get("physical", {})
-    lines = ["| input | modality / case | ours, MSE% | paper, MSE% median [Q1; Q3] (real iCub) | ours, mean abs. error | "
-             "paper, mean error | against the paper |", "|---|---|---|---|---|---|---|"]
+    lines = ["| input | modality / case | scored on | ours, MSE% | paper, MSE% median [Q1; Q3] (real iCub) | "
+             "ours, RMSE | paper, RMS error | against the paper |", "|---|---|---|---|---|---|---|---|"]
     for s in [*TABLE2, *TABLE4]:
         if s.name not in summ:
             continue
@@ -62,14 +67,18 @@ def simulated_scores(rec: dict, path, babbling: dict | None) -> list[str]:
         if m:
             what, where = CASE_WORDS.get(tag, tag), m
             p = ph.get(f"{tag.split('_')[1]}.{m}")
-            ours_units = f"{p['mae']:.2f} {p['unit']}" if p else "-"
+            ours_units = (f"{p['rmse']:.2f} {p['unit']}" + (" per image axis" if m == "v" else "")) if p else "-"
         else:
             what, where, ours_units = s.case, TABLE4_WORDS.get(s.name, s.name), "-"
         checks = VD.checks(babbling, VD.cell_modalities(s.name))
-        lines.append(f"| {what} | {where} | {stat(summ[s.name])} | {paper_stat(s)} | {ours_units} | "
+        lines.append(f"| {what} | {where} | {', '.join(s.on)} | {stat(summ[s.name])} | {paper_stat(s)} | {ours_units} | "
                      f"{_paper_units(s.name)} | {VD.versus_paper(summ[s.name]['median'], s.paper, checks, 'Table 2' if m else 'Table 4')} |")
-    lines += ["", f"{block.get('rows', '?')} test rows of the simulated babbling. The paper's mean errors are "
-                  "from its text on Table 2 (degrees, pixels, deg/s)."]
+    imitation = BY_NAME.get("imitation")
+    lines += ["", "The paper's errors in units are from its text on Table 2 and are RMS values (the page derives the "
+                  "paper's ranges from them as e / sqrt(MSE% / 100)); ours beside them are RMSEs over the same "
+                  "channels (t and t-1; v in px per image axis). Touch and sound have no unit figure in the paper."
+              + (f" The imitation case is scored on {', '.join(imitation.on)} only, not on u, while the paper's "
+                 "Table 4 names it the prediction of the full sensorimotor state." if imitation else "")]
     return lines
 
 
@@ -109,7 +118,7 @@ def summary_table(summary: dict, path, babbling: dict | None) -> list[str]:
         real = "" if r.get("real") is None else f"{r['real']:.2f} % ({r['sim_to_real']:.2f})"
         lines.append(f"| {task} | {r.get('measure', '')} | {SU._ours(r)} | {r.get('ours_units') or '-'} | "
                      f"{SU._versus_baselines(r) or '-'} | {paper} | {SU._versus_paper(r)} | {real} |")
-    return lines
+    return lines + SU.protocol_lines(rows)
 
 
 def _epochs(label: str, params_dir, main_params: dict) -> str:
@@ -126,10 +135,12 @@ def _epochs(label: str, params_dir, main_params: dict) -> str:
     return "?"
 
 
-def comparison_table(cmp_: dict, path, params_dir=None, main_params: dict | None = None, real: bool = False) -> list[str]:
+def comparison_table(cmp_: dict, path, params_dir=None, main_params: dict | None = None, real: bool = False,
+                     scored: str | None = None) -> list[str]:
     """Table 4's comparison from compare's JSON: every row with its seeds and budget, no winner
     marked, quartiles from five seeds or more; the paper's median [Q1; Q3] beside. On the real
-    data (``real``), each cell's verdict against the paper's same row."""
+    data (``real``), each cell's verdict against the paper's same row. ``scored``: the page's row
+    set (reconstruction.json's); a comparison scored on another says so."""
     from pipeline.evaluation.compare import CASE_LABELS, CASES
 
     main_params = main_params or {}
@@ -151,9 +162,13 @@ def comparison_table(cmp_: dict, path, params_dir=None, main_params: dict | None
         name = m["label"] + (f" ({PAPER_NAMES[m['paper_row']]})" if m.get("paper_row") in PAPER_NAMES else "")
         lines.append(f"| {name} | {len(m.get('seeds', []))} | {_epochs(m['label'], params_dir, main_params)} | {secs} | "
                      + " | ".join(cells) + " |")
+    differs = scored is not None and cmp_.get("rows") != scored
     lines += ["", f"MSE%, median over seeds [Q1; Q3] (quartiles only from "
-                  f"{MIN_SEEDS_FOR_QUARTILES} seeds or more); rows scored: {cmp_.get('rows', '?')}. The paper: 10 "
-                  "trainings each, on the real iCub. No winner is marked: the rows differ in seeds and budget."]
+                  f"{MIN_SEEDS_FOR_QUARTILES} seeds or more)"
+              + (f"; **scored on the row set `{cmp_.get('rows', '?')}`, not the page's `{scored}`**: its cells are not "
+                 "the other tables' (rerun the comparison)" if differs else "")
+              + ". The paper: 10 trainings each, on the real iCub. No winner is marked: the rows differ in seeds and "
+                "budget."]
     if verdicts:
         lines += ["", "Against the paper's same row: " + "; ".join(verdicts) + "."]
     return lines

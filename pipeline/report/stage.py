@@ -21,6 +21,7 @@ from pipeline import params as P
 from pipeline.errors import DataError
 from pipeline.evaluation.compare import chart
 from pipeline.io import write_text
+from pipeline.metrics import scored_rows
 from pipeline.paper import TABLE3 as T3, TABLE3_UNITS as U
 from pipeline.report import figures as FIG, inputs as I, page as PG, sources as SRC
 from pipeline.report.config import ReportConfig, from_params
@@ -237,6 +238,43 @@ def build(args, cfg) -> tuple[str, list[Path], dict]:
     return b.page.render(INTRO), b.page.links, b.times
 
 
+def departures_lines(page, prm: dict) -> list[str]:
+    """The model and data as this run sets them against the paper's, each with its link to
+    docs/departures.md: read from params.yaml, so an ablation's page says what it ran."""
+    from pipeline.paper import TRAINING as PAPER
+
+    g = lambda section, key, default="?": (prm.get(section) or {}).get(key, default)  # noqa: E731
+    link = page.departures()
+    beta = g("train", "nll_beta")
+    rows = [
+        ("activation", PAPER["activation"], g("model", "activation")),
+        ("likelihood", PAPER["nll"], f"beta-NLL, beta = {beta}" if beta not in (0, 0.0, "?") else "the plain Gaussian NLL"),
+        ("the latent while training", PAPER["latent"], "a sample" if g("model", "sample_latent", False) else "its mean"),
+        ("input jitter", PAPER["input_noise"], f"Gaussian, std {g('train', 'input_noise')}, decaying with the learning rate"
+         if g("train", "input_noise", 0) else "none"),
+        ("schedule", f"{PAPER['epochs']:,} epochs at lr {PAPER['lr']:g}, batch {PAPER['batch_size']}",
+         f"{g('train', 'epochs')} epochs at lr {g('train', 'lr')} (cosine decay), batch {g('train', 'batch_size')}"),
+        ("the babbling (simulated)", PAPER["babbling"], "out and back: each cycle home and out in turn, as the real "
+         "robot's recording shows" if g("babble", "pattern") == "out_and_back" else str(g("babble", "pattern"))),
+        ("the sound scale", f"note / {PAPER['highest_note']} (the authors' highest note)",
+         f"note / {g('dataset', 'highest_note')} (our keyboard's highest note)"),
+        ("the predicted std", PAPER["std"], "rescaled per v channel after training (`predict.calibrate`)"
+         if g("predict", "calibrate", False) else PAPER["std"]),
+    ]
+    return ["The model on this page is the paper's architecture (the multimodal VAE of its Appendix B) trained with "
+            "its four-case augmentation, but not the paper's method as published: it departs from it where the "
+            f"table below says, each one a parameter of `params.yaml`, every row explained in {link}. So \"the "
+            "model\" below is this project's MVAE, not the paper's trained network.", "",
+            "| what | the paper | this run (`params.yaml`) |", "|---|---|---|",
+            *[f"| {what} | {paper} | {ours} |" for what, paper, ours in rows], ""]
+
+
+def departures_section(b: Build) -> None:
+    s = b.page.section("The model, and where it departs from the paper")
+    s.body += departures_lines(b.page, b.prm_raw)
+    s.links.append(PG.DEPARTURES)
+
+
 def real_data_section(b: Build) -> None:
     """The real data first: the only like-for-like comparison with the paper."""
     s = b.page.section("The real iCub data (the paper's Tables 2 and 4, like for like)")
@@ -306,9 +344,14 @@ def reconstruction_section(b: Build) -> None:
     if rec is None:
         b.page.missing(s, "Reconstruction scores", why)
     else:
-        block = I.get(rec, b.args.reconstruction, "scores/all")
-        s.body += [f"The pipeline's model on the simulated test split ({block['rows']} rows), from "
-                   f"{b.source(b.args.reconstruction)}; Table 4's three cases below Table 2's ten:", "",
+        scored = scored_rows(rec, b.args.reconstruction)
+        block = I.get(rec, b.args.reconstruction, f"scores/{scored}")
+        s.body += [f"**Rows scored:** `{scored}`, {block['rows']} rows of the simulated test split (`evaluate.rows` in "
+                   "`params.yaml`, written as `scored` in reconstruction.json): every simulated reconstruction cell "
+                   "on this page (Tables 2 and 4 here, the summary, the comparison) and `metrics/headline.json` "
+                   "score this one row set.", "",
+                   f"The pipeline's model on it, from {b.source(b.args.reconstruction)}; Table 4's three cases below "
+                   "Table 2's ten:", "",
                    *PT.simulated_scores(rec, b.args.reconstruction, b.babbling), ""]
         s.links.append(Path(b.args.reconstruction))
     missing = [p for p in (b.args.test, b.args.model, b.args.normalisation) if not Path(p).exists()]
@@ -359,7 +402,7 @@ def prediction_section(b: Build) -> None:
         s.body += ["Seeing only a hand's position in the eyes now and one step before, the model predicts the next "
                    "positions; fed its own prediction back, further steps (open loop). Every row beside the two "
                    f"predictions that use no model. From {b.source(a.prediction)}:", "",
-                   *PG.prediction_table(pm, a.prediction, b.babbling), ""]
+                   *PG.prediction_table(pm, a.prediction, b.babbling, departures=b.page.departures()), ""]
         s.links.append(Path(a.prediction))
     if one is None:
         b.page.missing(s, "One-step figures", why_one)
@@ -379,7 +422,8 @@ def one_step_figures(b: Build, s, one: pd.DataFrame) -> None:
         path = b.timed("one_step", FIG.one_step, b.figure_path("prediction_one_step"), one, "self", dpi=dpi)
         b.page.figure(s, path, "one-step prediction", "One step ahead, the robot's own hand (test split; the title "
                       "names the samples drawn, one contiguous run): the true position (black) and the predicted "
-                      "mean with +/- one std (blue), per image coordinate.")
+                      "mean with +/- one std (blue), per image coordinate; the std is the model's rescaled after "
+                      f"training by `predict.calibrate` ({b.page.departures()}).")
     others = [x for x in sources if x != "self"]
     if not others:
         b.page.missing(s, "Others' prediction figure", f"`{b.args.one_step}` holds no source but self")
@@ -394,18 +438,18 @@ def multi_step_figure(b: Build, s, multi: pd.DataFrame, pm: dict | None) -> None
     """One open-loop rollout against the truth, and the error within the swing in progress."""
     ms = pm.get("self", {}).get("multi_step") if pm else None
     frames_cycle = b.frames[["sample", "cycle"]] if b.frames is not None else None
-    if frames_cycle is not None:
-        swing = PG.swing_table(multi, frames_cycle)
-        if swing:
-            s.body += ["Within the swing in progress (rollouts whose predicted sample is still in the start's "
-                       "babbling cycle, as the paper's Fig. 6 follows one swing), px per eye, from "
-                       f"{b.source(b.args.multi_step)} and the frames' cycles:", "", *swing, ""]
+    swing = PG.swing_table(pm, b.args.prediction) if pm else []
+    if swing:
+        s.body += ["Within the swing in progress (rollouts whose predicted sample is still in the start's "
+                   "babbling cycle, as the paper's Fig. 6 follows one swing; the median over seeds), from "
+                   f"{b.source(b.args.prediction)} (`self.within_swing`):", "", *swing, ""]
     path = b.timed("multi_step", FIG.multi_step, b.figure_path("prediction_multi_step"), multi, ms, "self",
                    b.cfg.multi_step_start, b.cfg.dpi, frames_cycle)
     b.page.figure(s, path, "multi-step prediction", "One open-loop rollout (the prediction fed back as the next "
                   "input) against the truth, per coordinate, started two samples into a babbling swing as the "
                   "paper's Fig. 6 (the dotted lines: the next swings' starts); the band is +/- one predicted std as "
-                  "the model outputs it at each step (px, scaled by the one-step calibration), not propagated along "
+                  "the model outputs it at each step (px, rescaled by the one-step calibration, `predict.calibrate`, "
+                  f"{b.page.departures()}), not propagated along "
                   "the rollout, which is why it stays narrow while the error grows. The last panel: the error per "
                   "eye against the steps ahead over all rollouts (their number falls at long horizons where the "
                   "test run ends; the title gives it), the model beside holding still and constant velocity "
@@ -431,10 +475,11 @@ def imitation_scores(b: Build, s, im: dict) -> None:
                if im.get("runtime_s") is not None else "")
     s.body += ["The robot follows a target trajectory in its eyes, in closed loop with the tracker. Every "
                "controller of the run, each scored against the tracked hand (what the robot sees) and against "
-               "ground truth (the hand mesh centre projected). `model (MVAE loop)` is the paper's method; the "
-               "Cartesian controllers are ours (the paper's baseline was the iCub's own Cartesian controller, "
-               "whose numbers sit in the paper column); the oracle places the tracked point itself, which the "
-               "robot cannot know: a reference, not a contender."
+               "ground truth (the hand mesh centre projected). `model (MVAE loop)` is the paper's control loop (the "
+               "target fed in place of v_t, the robot's own v and q fed back as t-1) run with this project's MVAE "
+               f"and its departures ({b.page.departures()}); the Cartesian controllers are ours (the paper's "
+               "baseline was the iCub's own Cartesian controller, whose number sits in the paper column); the "
+               "oracle places the tracked point itself, which the robot cannot know: a reference, not a contender."
                + runtime + f" From {b.source(b.args.imitation)}:", "",
                *PG.imitation_table(im, b.args.imitation, b.babbling), ""]
     s.links.append(Path(b.args.imitation))
@@ -454,6 +499,12 @@ def imitation_figures(b: Build, s, traj: pd.DataFrame) -> None:
                   "demonstrated (grey) and those each controller played (its colour), as MIDI notes against time.")
 
 
+def page_scored(b: Build) -> str | None:
+    """The page's one row set (reconstruction.json's ``scored``), None without the file."""
+    rec, _ = I.optional(b.args.reconstruction, I.metrics, "")
+    return None if rec is None else scored_rows(rec, b.args.reconstruction)
+
+
 def comparison_section(b: Build) -> None:
     from pipeline.report import paper_tables as PT
 
@@ -469,7 +520,7 @@ def comparison_section(b: Build) -> None:
                f"seed{'s' if n != [1] else ''} per model, each at its recipe's epochs (the table's column); the "
                f"paper's numbers are the real iCub's, so no cell here is judged against them. A model is not marked "
                f"best: the rows differ in their training budgets. From {b.source(a.comparison)}:", "",
-               *PT.comparison_table(cmp_, a.comparison, a.comparison_params, b.prm_raw), ""]
+               *PT.comparison_table(cmp_, a.comparison, a.comparison_params, b.prm_raw, scored=page_scored(b)), ""]
     s.links.append(Path(a.comparison))
     path = b.timed("comparison", chart, b.figure_path("comparison"), cmp_, b.cfg.dpi)
     b.page.figure(s, path, "comparison chart", "Per case, each model's median MSE% (point) with whiskers Q1-Q3 "
@@ -511,7 +562,7 @@ def recordings_section(b: Build) -> None:
 
 
 # the page's sections, top to bottom
-SECTIONS = (real_data_section, scale_section, tracking_section, reconstruction_section, prediction_section,
+SECTIONS = (departures_section, real_data_section, scale_section, tracking_section, reconstruction_section, prediction_section,
             imitation_section, comparison_section, summary_section, training_section, recordings_section)
 
 

@@ -14,16 +14,20 @@ def reconstruction():
 
 
 def prediction():
-    step = lambda x: {"mse_percent": x, "px_mean": 10 * x, "mean_to": {"mse_percent": x / 2, "px_mean": 5 * x}}
-    return {"self": {"one_step": {"mse_percent": 0.05, "px_mean": 6.0}, "multi_step": {"1": step(0.05), "50": step(3.0)}},
-            "others": {"piano_human": {"one_step": {"mse_percent": 0.7, "px_mean": 7.0}}}}
+    step = lambda x: {"mse_percent": x, "px_mean": 10 * x, "px_rmse": 8 * x,
+                      "mean_to": {"mse_percent": x / 2, "px_mean": 5 * x, "px_rmse": 4 * x}}
+    return {"self": {"starts": 795, "one_step": {"mse_percent": 0.05, "px_mean": 6.0, "px_rmse": 4.5},
+                     "multi_step": {"1": step(0.05), "50": step(3.0)}},
+            "others": {"piano_human": {"one_step": {"mse_percent": 0.7, "px_mean": 7.0, "px_rmse": 5.5}}}}
 
 
 def imitation():
     notes = {"demonstrated": [60, 62, 64], "played": [60, 64], "precision": 1.0, "recall": 2 / 3}
-    return {"targets": {"babbling": {"model": {"mse_percent": 0.3, "px_mean": 5.0},
-                                     "cartesian": {"mse_percent": 0.9, "px_mean": 9.0}},
-                        "piano_human": {"model": {"mse_percent": 0.2, "px_mean": 4.0, "notes": notes}}}}
+    return {"seeds": [0, 1, 2],
+            "targets": {"babbling": {"model": {"mse_percent": 0.3, "px_mean": 5.0, "px_rmse": 6.0, "steps": 264},
+                                     "cartesian": {"mse_percent": 0.9, "px_mean": 9.0, "px_rmse": 12.0, "steps": 257,
+                                                   "steps_run": 264}},
+                        "piano_human": {"model": {"mse_percent": 0.2, "px_mean": 4.0, "px_rmse": 4.5, "notes": notes}}}}
 
 
 def test_the_table_has_the_papers_rows_with_ours_beside():
@@ -31,7 +35,7 @@ def test_the_table_has_the_papers_rows_with_ours_beside():
     assert len(table) == 10 + 2 + 2 + 3
     by = {(r["task"], r["measure"]): r for r in table}
     q = by[("Reconstruction", "Joint pos.")]
-    assert (q["paper"], q["ours"], q["ours_units"]) == (0.46, 0.1, "1.10 deg (MAE)")
+    assert (q["paper"], q["ours"], q["ours_units"]) == (0.46, 0.1, "1.50 deg RMSE")  # the paper's 1.29 deg is an RMS
     multi = [r for r in table if r["measure"].startswith("Multi-step")][0]
     assert multi["ours"] == 1.5 and "at step 50: 3.00 %" in multi["ours_units"]
     free = [r for r in table if r["measure"].startswith("Free motion")][0]
@@ -48,10 +52,22 @@ def test_the_table_has_the_papers_rows_with_ours_beside():
     assert "precision n/a, recall 0.00 (0 played, 3 demonstrated)" in keys["ours_units"]
     assert "no: not every key demonstrated was hit (recall 0.00)" in S.markdown([keys])
     md = S.markdown(table)  # no babbling.json: no verdict against the paper
-    assert "| Reconstruction | Joint pos. | 0.46 % (≈ 1.29 deg) | 0.10 % | 1.10 deg (MAE) |  |  | scale not checked |" in md
-    assert "| Free motion (the paper: Imperial-PRL-KSC) | 0.69 % (≈ 6 px) | not run |" in md
+    assert "| Reconstruction | Joint pos. | 0.46 % (≈ 1.29 deg) | 0.10 % | 1.50 deg RMSE |  |  | scale not checked |" in md
+    assert "| Free motion | 0.69 % (≈ 6 px) | not run |" in md and "Imperial-PRL-KSC)" not in md
     assert "1 not run" in md
-    assert "| 1.07 % | 0.90 % | 9.0 px |  | baseline: the model's loop, 0.30 %, is better |" in md
+    # imitate's px_rmse is per eye (Euclidean): per image axis it is / sqrt(2)
+    assert "| 1.07 % | 0.90 % | 8.5 px RMSE per image axis |  | baseline: the model's loop, 0.30 %, is better |" in md
+    assert "| 0.48 % (≈ 5 px) | 0.30 % | 4.2 px RMSE per image axis |" in md
+    assert "| 0.21 % (< 4 px) | 0.05 % | 4.5 px RMSE per image axis |" in md
+    # the protocols, where the number stands, read from the metrics
+    assert "- Imitation, Motor babbling targets, Cartesian baseline: ours, not the iCub's controller; the paper's " \
+           "1.07 % is the iCub's built-in Cartesian controller (the paper's text, Section 4.4; not in its Table 3); " \
+           "scored on 257 of 264 steps (the model's loop: 264)" in md
+    assert "- Imitation, Playing keys (piano-human demonstration): the paper: 3 runs on 2 keys; ours: one repetition " \
+           "per seed (3) of a 3-note melody on 3 keys." in md
+    assert "ours: every start of the test split (795 rollouts), the mean over steps 1-50 (and at step 50); the " \
+           "paper: one rollout started 2 samples into one swing" in md
+    assert "Kinect 3D positions of a person with one coordinate dropped" in md
 
 
 def babbling(**in_tolerance):
@@ -80,7 +96,7 @@ def test_a_row_that_loses_to_a_baseline_says_so_and_the_paper_needs_the_scale():
     pred, imi = losing()
     table = S.rows(reconstruction(), pred, imi, babbling=babbling(hold_mse_percent_v=False, share_sound=False))
     by = {r["measure"]: r for r in table}
-    self1, piano, free = by["Single step"], by["Piano playing"], by["Free motion (the paper: Imperial-PRL-KSC)"]
+    self1, piano, free = by["Single step"], by["Piano playing"], by["Free motion"]
     assert self1["loses_to"] == ["constant_velocity"] and piano["loses_to"] == ["hold"]
     assert free["loses_to"] == ["hold", "constant_velocity"]
     assert free["outside_babbled_range"] == 0.181 and "18.1 % of samples outside the babbled range" in free["ours_units"]
@@ -93,7 +109,7 @@ def test_a_row_that_loses_to_a_baseline_says_so_and_the_paper_needs_the_scale():
     joints = table[0]  # reconstruction from complete input: 0.10 % against the paper's 0.46 %
     assert joints["measure"] == "Joint pos." and joints["paper_verdict"] == "yes" and joints["scale_matches"] is True
     md = S.markdown(table)
-    assert ("| Piano playing | 0.64 % (≈ 6 px) | 0.06 % | 0.6 px | hold still 0.040 %; constant velocity 0.070 % "
+    assert ("| Piano playing | 0.64 % (≈ 6 px) | 0.06 % | - | hold still 0.040 %; constant velocity 0.070 % "
             "| **loses to hold still** (every seed); beats constant velocity | different scale |") in md
     assert "**loses to Cartesian controller, hand-centre oracle** (every seed)" in md
     assert "Losing to a simple baseline: 4 of" in md

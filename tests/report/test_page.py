@@ -71,14 +71,18 @@ def tracking_metrics() -> dict:
 
 def imitation_metrics() -> dict:
     notes = {"demonstrated": [60, 62], "played": [60], "matched": 1, "precision": 1.0, "recall": 0.5}
-    gt = lambda mse, px: {"mse_percent": mse, "px_mean": px}
-    return {"targets": {"babbling": {"model": {"mse_percent": 0.321, "px_mean": 5.43, "steps": 8,
-                                               "vs_ground_truth": gt(0.4, 6.0)},
-                                     "cartesian": {"mse_percent": 0.987, "px_mean": 9.01, "steps": 8,
-                                                   "vs_ground_truth": gt(1.1, 9.9)},
+    gt = lambda mse, px: {"mse_percent": mse, "px_mean": px, "px_rmse": px * 2 ** 0.5}
+    return {"seeds": [0, 1, 2],
+            "targets": {"babbling": {"model": {"mse_percent": 0.321, "px_mean": 5.43, "steps": 8, "steps_run": 8,
+                                               "px_rmse": 5.43 * 2 ** 0.5, "vs_ground_truth": gt(0.4, 6.0)},
+                                     "cartesian": {"mse_percent": 0.987, "px_mean": 9.01, "steps": 7, "steps_run": 8,
+                                                   "px_rmse": 9.01 * 2 ** 0.5, "vs_ground_truth": gt(1.1, 9.9),
+                                                   "skipped": [{"target": "babbling_0", "step": 3,
+                                                                "reason": "out of reach"}]},
                                      "cartesian_calibrated": {"mse_percent": 0.15, "px_mean": 3.0, "steps": 8,
-                                                              "vs_ground_truth": gt(0.12, 2.5)},
+                                                              "px_rmse": 3.0 * 2 ** 0.5, "vs_ground_truth": gt(0.12, 2.5)},
                                      "cartesian_hand_centre": {"mse_percent": 0.111, "px_mean": 2.22, "steps": 8,
+                                                               "px_rmse": 2.22 * 2 ** 0.5,
                                                                "vs_ground_truth": gt(0.05, 1.5)}},
                         "piano_human": {"model": {"mse_percent": 0.2, "px_mean": 4.0, "steps": 4, "notes": notes}}},
             "paper": {"babbling": {"model": 0.48, "cartesian": 1.07}, "piano_human": {"model": 0.13}}}
@@ -195,18 +199,25 @@ def test_numbers_on_the_page_are_read_from_the_metrics(inputs, built):
     text = built.read_text()
     pred = json.loads((inputs["paths"]["metrics"] / "prediction.json").read_text())
     o1 = pred["self"]["one_step"]
-    assert f"| self | 1 | {o1['mse_percent']:.3f} % ({o1['px_mean']:.2f} px) |" in text
+    assert f"| self | 1 | {o1['mse_percent']:.3f} % ({o1['px_rmse']:.2f} px) |" in text  # px RMSE per image axis
     po = pred["others"]["piano_human"]["one_step"]
-    assert f"| piano_human | 1 | {po['mse_percent']:.3f} % ({po['px_mean']:.2f} px) |" in text
+    assert f"| piano_human | 1 | {po['mse_percent']:.3f} % ({po['px_rmse']:.2f} px) |" in text
     rec = json.loads((inputs["paths"]["metrics"] / "reconstruction.json").read_text())
     q = rec["scores"]["all"]["summary"]["reconstruction_complete.q"]["median"]
-    assert f"| complete | q | {q:.2f} (1 seed) | 0.46 [0.45; 0.48] |" in text
+    assert f"| complete | q | q | {q:.2f} (1 seed) | 0.46 [0.45; 0.48] |" in text
+    rmse = rec["scores"]["all"]["physical"]["complete.q"]["rmse"]
+    assert f"| {rmse:.2f} deg | ≈ 1.29 deg |" in text  # RMSE beside the paper's RMS error, not the MAE
     imitation = text.split("## Imitation")[1].split("\n## ")[0]
-    assert "| babbling | Cartesian (end-effector) | 0.987 % (9.01 px) | 1.100 % (9.90 px) | 8 |" in imitation
-    assert "| babbling | model (MVAE loop) | 0.321 % (5.43 px) | 0.400 % (6.00 px) | 8 |" in imitation
+    # px RMSE per image axis: imitate's px_rmse (per eye) / sqrt(2)
+    assert "| babbling | Cartesian (end-effector) | 0.987 % (9.01 px) | 1.100 % (9.90 px) | 7 of 8 |" in imitation
+    assert "| babbling | model (MVAE loop) | 0.321 % (5.43 px) | 0.400 % (6.00 px) | 8 of 8 |" in imitation
     assert "| babbling | oracle: Cartesian on the hand centre | 0.111 % (2.22 px) |" in imitation
     # a controller the page does not know is shown under its own name, with both scores
     assert "| babbling | cartesian_calibrated | 0.150 % (3.00 px) | 0.120 % (2.50 px) | 8 |" in imitation
+    assert "Cartesian (end-effector) on 7 of 8 steps (the first repetition's skips: 1 out of reach)" in imitation
+    assert "one repetition per seed (3, each with its own tracker-noise stream) of a melody of 2 notes on 2 keys" \
+           in imitation
+    assert "the paper's 1.07 % is the iCub's built-in Cartesian controller" in imitation
     assert "the paper's baseline, the Cartesian controller" not in imitation  # ours, not the paper's
     assert "| left | 8 | 0.0 % | 0.25 | 0.50 | 4.00 |" in text
     # a headline reference named in the tracking file is the one the page leads with
@@ -261,9 +272,9 @@ def test_every_prediction_row_has_its_baselines(built):
 def test_a_row_where_the_model_loses_says_so():
     from pipeline.report.page import prediction_table
 
-    step = lambda x, hold, cv: {"mse_percent": x, "px_mean": 10 * x, "std_px_mean": 1.0, "mean_to": {"mse_percent": x},
-                                "baselines": {"hold": {"mse_percent": hold, "px_mean": 10 * hold},
-                                              "constant_velocity": {"mse_percent": cv, "px_mean": 10 * cv}}}
+    step = lambda x, hold, cv: {"mse_percent": x, "px_rmse": 10 * x, "std_px_mean": 1.0, "mean_to": {"mse_percent": x},
+                                "baselines": {"hold": {"mse_percent": hold, "px_rmse": 10 * hold},
+                                              "constant_velocity": {"mse_percent": cv, "px_rmse": 10 * cv}}}
     m = {"self": {"one_step": step(0.05, 0.08, 0.025), "multi_step": {"1": step(0.05, 0.08, 0.025),
                                                                       "50": step(13.6, 9.1, 40.0)}},
          "others": {"free_motion": {"one_step": step(0.7, 0.05, 0.001)}},
