@@ -210,6 +210,16 @@ def test_within_swing_keeps_only_rollouts_that_stay_in_the_starting_cycle():
     starts = samples[samples + 3 < 30]
     assert w["3"]["rows"] == int(np.sum(starts % 4 == 0))
     assert w["1"]["mse_percent"] == pytest.approx(0, abs=1e-9)
+    assert "baselines" not in w["1"]  # without the sequence: no baseline to score
+    # with it, holding still and constant velocity on the same rollouts (a straight line: constant
+    # velocity is exact, holding still is off by n steps of the line's motion)
+    w = PR.within_swing(multi, cycle, unit_norm(), seq)
+    for n in ("1", "2", "3"):
+        b = w[n]["baselines"]
+        assert set(b) == {"hold", "constant_velocity"} and set(b["hold"]) == set(PR.BASELINE_KEYS)
+        assert b["constant_velocity"]["mse_percent"] == pytest.approx(0, abs=1e-9)
+        assert b["hold"]["px_rmse"] > 0
+    assert w["3"]["baselines"]["hold"]["mse_percent"] == pytest.approx(9 * w["1"]["baselines"]["hold"]["mse_percent"])
 
 
 def write_training(path, rows, seed=0):
