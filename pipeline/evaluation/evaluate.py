@@ -103,14 +103,15 @@ def markdown(result: dict) -> str:
             s = by_name[name]
             lines.append(f"| {s.label} | {s.case} | {', '.join(s.on)} | {fmt(block['summary'][name])} | {s.paper:.2f} |")
         if "physical" in block:
-            lines += ["", "**In physical units** (mean absolute error; RMSE in brackets; median over seeds). "
+            lines += ["", "**In physical units** (RMSE, as the paper's figures, which are RMS values; the mean "
+                      "absolute error in brackets; median over seeds; v per image axis). "
                       f"The paper: joints {U['q'][0][1]} / {U['q'][1][1]} deg, vision {U['v'][0][1]} px, "
                       f"motor {U['u'][0][1]} / {U['u'][1][1]} deg/s (complete / vision only).", "",
-                      "| modality | unit | complete | vision only |", "|---|---|---|---|"]
+                      "| modality | unit | complete: RMSE (MAE) | vision only: RMSE (MAE) |", "|---|---|---|---|"]
             ph = block["physical"]
             for m in PHYSICAL:
                 c, v = ph[f"complete.{m}"], ph[f"partial.{m}"]
-                lines.append(f"| {m} | {c['unit']} | {c['mae']:.2f} ({c['rmse']:.2f}) | {v['mae']:.2f} ({v['rmse']:.2f}) |")
+                lines.append(f"| {m} | {c['unit']} | {c['rmse']:.2f} ({c['mae']:.2f}) | {v['rmse']:.2f} ({v['mae']:.2f}) |")
         met = sum(block["summary"][s.name]["median"] <= s.paper for s in SCORES)
         lines += ["", f"Medians at or below the paper's: {met} of {len(SCORES)}.", ""]
     if "validation" in result:

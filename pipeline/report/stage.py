@@ -549,9 +549,10 @@ def training_section(b: Build) -> None:
     path = b.timed("training", FIG.training, b.figure_path("training"), curves, b.cfg.dpi)
     last = {k: float(v[k].iloc[-1]) for k, v in curves.items() if k in ("forward_model", "inverse_model", "imitation")}
     at_last = (": at the last evaluation " + ", ".join(f"{k} {PG.f2(v)}" for k, v in last.items())) if last else ""
-    b.page.figure(s, path, "training curves", "Each training curve in its own panel (log scale) and the held-out "
-                  "scores every few epochs" + at_last + f" (MSE%). From `{b.args.dvclive}`; `dvc plots show` draws "
-                  "the same curves.")
+    b.page.figure(s, path, "training curves", "Each training curve of one training (this folder's seed) in its own "
+                  "panel (log scale), and its scores on every row of the test split every few epochs" + at_last
+                  + f" (MSE%; one seed on all rows: not the tables' medians over seeds on the scored rows). From "
+                  f"`{b.args.dvclive}`; `dvc plots show` draws the same curves.")
 
 
 def recordings_section(b: Build) -> None:

@@ -23,6 +23,7 @@ def test_the_figures_draw_the_oracle_dashed_with_its_label():
 
 
 def test_the_imitation_table_names_the_controllers_by_their_labels():
-    m = {"targets": {"babbling": {"cartesian_hand_centre": {"mse_percent": 0.1, "px_mean": 2.0, "steps": 3}}}}
-    row = PG.imitation_table(m, "imitation.json")[2]
+    m = {"targets": {"babbling": {"cartesian_hand_centre": {"mse_percent": 0.1, "px_rmse": 2.0 * 2 ** 0.5,
+                                                            "steps": 3}}}}
+    row = PG.imitation_table(m, "imitation.json")[2]  # px: RMSE per image axis (imitate's per eye / sqrt 2)
     assert row.startswith("| babbling | oracle: Cartesian on the hand centre | 0.100 % (2.00 px) | - | 3 |")
