@@ -244,9 +244,10 @@ def _self_rows(t: _Table, prediction, src) -> None:
                 f"{_px(m['mean_to'])}; at step {h}: {m['mse_percent']:.2f} % ({_px(m)})",
                 baselines=_baselines(m.get("baselines"), prediction, f"self/multi_step/{h}/baselines"), scale="prediction",
                 seeds=per_seed(prediction, f"self/multi_step/{h}/mean_to/mse_percent"))
-    row["protocol"] = (f"ours: every start of the test split ({field(prediction, src, 'self').get('starts', '?')} "
-                       f"rollouts), the mean over steps 1-{h} (and at step {h}); the paper: one rollout started 2 "
-                       "samples into one swing (its Fig. 6)")
+    row["protocol"] = (f"ours: a rollout from every start of the test split "
+                       f"({field(prediction, src, 'self').get('starts', '?')} starts; {m.get('rows', '?')} reach step "
+                       f"{h}), the mean over steps 1-{h} (and at step {h}); the paper: one rollout started 2 samples "
+                       "into one swing (its Fig. 6)")
     if row["baselines"]:  # the baselines are scored at step h: compare them with ours at step h
         at_h = [x for x in per_seed(prediction, f"self/multi_step/{h}/mse_percent") if x is not None] or [m["mse_percent"]]
         verdicts = {k: S.verdict(at_h, b["seeds"] if len(b["seeds"]) == len(at_h) > 1 and None not in b["seeds"]

@@ -249,9 +249,11 @@ def protocol_notes(m: dict, path, real: bool = False, departures: str = DEPARTUR
     starts = (m.get("self") or {}).get("starts")
     notes = []
     if far is not None:
-        notes.append(f"**{far} steps:** ours is every start of the test split ({starts if starts is not None else '?'} "
-                     f"rollouts), scored as the mean over steps 1-{far} (and at step {far} beside); the paper's "
-                     f"{far}-step figure follows one rollout started 2 samples into one swing (its Fig. 6).")
+        notes.append(f"**{far} steps:** ours is a rollout from every start of the test split "
+                     f"({starts if starts is not None else '?'} starts; {multi[str(far)].get('rows', '?')} of them "
+                     f"reach step {far} before the test run ends), scored as the mean over steps 1-{far} (and at "
+                     f"step {far} beside); the paper's {far}-step figure follows one rollout started 2 samples into "
+                     "one swing (its Fig. 6).")
     cal = m.get("calibration") if isinstance(m.get("calibration"), dict) else None
     scales = [x for seed in (m.get("per_seed") or {}).values() for x in
               (((seed or {}).get("calibration") or {}).get("std_scale") or {}).values()]

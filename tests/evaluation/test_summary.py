@@ -14,7 +14,7 @@ def reconstruction():
 
 
 def prediction():
-    step = lambda x: {"mse_percent": x, "px_mean": 10 * x, "px_rmse": 8 * x,
+    step = lambda x: {"mse_percent": x, "px_mean": 10 * x, "px_rmse": 8 * x, "rows": 550,
                       "mean_to": {"mse_percent": x / 2, "px_mean": 5 * x, "px_rmse": 4 * x}}
     return {"self": {"starts": 795, "one_step": {"mse_percent": 0.05, "px_mean": 6.0, "px_rmse": 4.5},
                      "multi_step": {"1": step(0.05), "50": step(3.0)}},
@@ -65,8 +65,8 @@ def test_the_table_has_the_papers_rows_with_ours_beside():
            "scored on 257 of 264 steps (the model's loop: 264)" in md
     assert "- Imitation, Playing keys (piano-human demonstration): the paper: 3 runs on 2 keys; ours: one repetition " \
            "per seed (3) of a 3-note melody on 3 keys." in md
-    assert "ours: every start of the test split (795 rollouts), the mean over steps 1-50 (and at step 50); the " \
-           "paper: one rollout started 2 samples into one swing" in md
+    assert "ours: a rollout from every start of the test split (795 starts; 550 reach step 50), the mean over " \
+           "steps 1-50 (and at step 50); the paper: one rollout started 2 samples into one swing" in md
     assert "Kinect 3D positions of a person with one coordinate dropped" in md
 
 
