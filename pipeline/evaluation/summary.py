@@ -2,8 +2,8 @@
 
 Rows: reconstruction from complete and from vision-only input (per modality), prediction of
 the robot's own motion (one step, 50 steps), of others' motion (piano-human, free motion: the
-paper's Imperial-PRL-KSC), imitation (babbling targets, playing keys) and the Cartesian
-baseline on the same targets. Every number is read from a metrics file; a file not given
+paper's row for it used the Imperial-PRL KSC dataset, not the same data), imitation (babbling
+targets, playing keys) and the Cartesian baseline on the same targets. Every number is read from a metrics file; a file not given
 leaves its rows marked "not run".
 
 Beside every prediction row: holding still and constant velocity (prediction.json); beside
