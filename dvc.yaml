@@ -310,8 +310,7 @@ stages:
       - pipeline/errors.py
       - pipeline/seeds.py
       - pipeline/paper.py
-      - pipeline/metrics.py  # the scored row set (reconstruction.json's `scored`)
-      - pipeline/layout.py
+      - pipeline/evaluation/scored.py  # the scored row set (reconstruction.json's `scored`)
     outs:
       - reports/metrics/summary.json
       - reports/tables/summary.md
@@ -510,6 +509,7 @@ stages:
       - pipeline/capture/__init__.py
       - pipeline/capture/agents  # summary.py: the observed agents' names
       - pipeline/evaluation/compare.py
+      - pipeline/evaluation/scored.py
       - pipeline/perception/observed.py
       - pipeline/perception/noise.py
       - pipeline/perception/trackers.py
@@ -564,8 +564,7 @@ stages:
       - reports/metrics/tracking.json
       - pipeline/headline.py
       - pipeline/layout.py
-      - pipeline/metrics.py  # the scored row set (reconstruction.json's `scored`)
-      - pipeline/paper.py
+      - pipeline/evaluation/scored.py  # the scored row set (reconstruction.json's `scored`)
       - pipeline/provenance.py
       - pipeline/io.py
       - pipeline/errors.py

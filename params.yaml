@@ -160,7 +160,6 @@ evaluate:
   window:
   - 100
   - 1100
-  rows: all  # the rows scored everywhere (headline, summary, report, compare): all, or window (the window's rows)
 track:
   # --- hand tracking and the frames table (pipeline/perception/config.py) ---
   tracker: grey_blob     # pipeline/perception/trackers.py: grey colour blob + Lucas-Kanade corners (perception/hand.py)

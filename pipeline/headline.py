@@ -9,7 +9,7 @@ but the choice of cells. One cell has one name here and in the real-data study's
 - ``cells``: the paper's Table 2 (``reconstruction_complete.<m>``, ``reconstruction_partial.<m>``:
   vision-only input) and Table 4 (``forward_model``, ``inverse_model``, ``imitation``: the
   reconstruction case of that name, one-shot, not the closed loop), scored on the row set that
-  reconstruction.json names under ``scored`` (``evaluate.rows``; ``protocol`` says which, as the
+  reconstruction.json names under ``scored`` (``evaluate --rows``; ``protocol`` says which, as the
   study's ``protocol`` says its folds);
 - ``prediction_one_step``: the robot's own hand one step ahead, the model beside holding still
   and constant velocity; ``prediction_multi_step``: the mean over steps 1..H of the longest
@@ -35,7 +35,7 @@ from pipeline import seeds as S
 from pipeline.errors import DataError
 from pipeline.io import field, write_json
 from pipeline.layout import MODALITIES
-from pipeline.metrics import scored_rows
+from pipeline.evaluation.scored import scored_rows
 from pipeline.provenance import versions
 
 log = logging.getLogger(__name__)
@@ -53,7 +53,7 @@ def add_arguments(parser) -> None:
                         help="metrics JSON of `evaluate` (Tables 2 and 4); '' to leave out")
     parser.add_argument("--rows", default="scored",
                         help="which row set of the reconstruction metrics (evaluate's key); 'scored': the one the "
-                             "file names under 'scored' (evaluate.rows), as the report and summarise read")
+                             "file names under 'scored' (evaluate --rows), as the report and summarise read")
     parser.add_argument("--prediction", default="reports/metrics/prediction.json",
                         help="metrics JSON of `predict` (Table 3: prediction); '' to leave out")
     parser.add_argument("--imitation", default="reports/metrics/imitation.json",

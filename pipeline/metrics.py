@@ -11,7 +11,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline import layout, paper
-from pipeline.errors import DataError
 
 PAPER_CASES = ("complete", "previous_only", "imitation", "vision_only")
 
@@ -75,14 +74,3 @@ def summarise(values) -> dict[str, float]:
     v = np.asarray(list(values), dtype=np.float64)
     q1, med, q3 = np.percentile(v, [25, 50, 75])
     return {"median": float(med), "q1": float(q1), "q3": float(q3), "n": int(v.size)}
-
-
-def scored_rows(doc: dict, src) -> str:
-    """The row set of an `evaluate` metrics file that every reader scores (the headline, the
-    summary, the report, compare): the one the file names under ``scored`` (``evaluate.rows``),
-    else ``all`` (a file written before the key); a name that is no row set is a DataError."""
-    sets = doc.get("scores") if isinstance(doc.get("scores"), dict) else {}
-    name = doc.get("scored", "all")
-    if not isinstance(name, str) or name not in sets:
-        raise DataError(src, f"'scored' is {name!r}, not a row set under 'scores' ({sorted(sets)})", column="scored")
-    return name

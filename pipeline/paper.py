@@ -87,19 +87,3 @@ REAL_BABBLING: dict[str, tuple[float | tuple[float, float], str]] = {
     "hold_mse_percent.v": (0.252, AUTHORS_RECORDING),
     "constant_velocity_mse_percent.v": (0.190, AUTHORS_RECORDING),
 }
-
-# The paper's training and data settings that this project departs from (docs/departures.md):
-# its Section 3 ("The ReLU activation function is used throughout the network") and Appendix B
-# (80000 epochs, learning rate 0.00005, batch 1000), and the authors' data (sound: the MIDI
-# note over their highest note, 72; the babbling: u_j = a_j sin(w t), a_j random per cycle)
-TRAINING: dict[str, object] = {"activation": "relu", "nll": "the plain Gaussian NLL", "latent": "a sample",
-                               "input_noise": "none", "epochs": 80000, "lr": 5e-5, "batch_size": 1000,
-                               "babbling": "random amplitudes per cycle", "highest_note": 72,
-                               "std": "the model's own"}
-
-# How the paper ran its imitation (Section 4.4): the piano demonstration 3 times ("Results of
-# 3 repetitions of this task"), a person playing two keys; the Cartesian baseline's 1.07 % is
-# the iCub's built-in Cartesian controller, from the text (not a row of Table 3)
-IMITATION_PROTOCOL: dict[str, object] = {"piano_runs": 3, "piano_keys": 2,
-                                         "cartesian": "the iCub's built-in Cartesian controller (the paper's text, "
-                                                      "Section 4.4; not in its Table 3)"}

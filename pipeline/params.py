@@ -164,8 +164,7 @@ class Train:
 
 @dataclass(frozen=True)
 class Evaluate:
-    window: tuple[int, ...] = (100, 1100)  # the authors' window on a sequential test file: [start, stop)
-    rows: str = "all"  # the row set every reader scores (reconstruction.json's `scored`): all, or window
+    window: tuple[int, ...] = (100, 1100)  # rows scored on a sequential test file: [start, stop)
 
 
 @dataclass(frozen=True)
@@ -289,7 +288,6 @@ def load(path, check_model: typing.Callable[[dict, str], None] | None = None) ->
     ev = from_dict(Evaluate, raw.get("evaluate"), "evaluate", path)
     require(len(ev.window) == 2 and 0 <= ev.window[0] < ev.window[1], "evaluate.window",
             "expected [start, stop] with 0 <= start < stop", path)
-    require(ev.rows in ("all", "window"), "evaluate.rows", "expected 'all' or 'window'", path)
     data = None
     if "data" in raw:
         data = from_dict(Data, inherited_data(raw["data"], path), "data", path)

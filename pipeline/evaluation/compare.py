@@ -39,7 +39,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--paper-row", action="append", default=[], metavar="LABEL=ROW",
                         help=f"compare LABEL with the paper's row ROW ({', '.join(PAPER)} or none)")
     parser.add_argument("--rows", default="auto", help="which scored row set of the metrics files (evaluate's key); "
-                                                       "auto: the set the first file names under 'scored' (evaluate.rows), else a "
+                                                       "auto: the set the first file names under 'scored' (evaluate --rows), else a "
                                                        "test file's window, else the validation, else all")
     parser.add_argument("--title", default="Comparison with other methods (paper, Table 4)", help="the table's title")
     parser.add_argument("--out", default="reports/comparison.md", help="the table (markdown)")
@@ -83,13 +83,13 @@ AUTO_ORDER = "the file's `scored` set, else a test file's window (rows_<a>_<b>),
 
 def row_set(path, sets: dict, rows: str, scored: str | None = None) -> str:
     """The row set of ``scores`` to read: ``rows``, or with ``auto`` the one the file names under
-    ``scored`` (``evaluate.rows``: what the headline, summary and report read), else the first
+    ``scored`` (``evaluate --rows``: what the headline, summary and report read), else the first
     of AUTO_ORDER the file has; a file without it is a DataError naming the file and the key."""
     if rows != "auto":
         if rows not in sets:
             raise DataError(path, f"no row set {rows!r} under 'scores'; the file has {sorted(sets)}", column=f"scores/{rows}")
         return rows
-    named = scored if isinstance(scored, str) and scored in sets else None  # evaluate.rows, as every reader
+    named = scored if isinstance(scored, str) and scored in sets else None  # evaluate --rows, as every reader
     chosen = named or next((k for k in sets if k.startswith("rows_")), None)
     chosen = chosen or next((k for k in ("validation", "all") if k in sets), None)
     if chosen is None:

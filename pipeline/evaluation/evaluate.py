@@ -19,6 +19,7 @@ from pipeline.paper import TABLE3_UNITS as U
 from pipeline.dataset.normalisation import Normalisation, physical_errors
 from pipeline.errors import DataError
 from pipeline.evaluation import self_prediction
+from pipeline.evaluation.scored import ROWS, scored_set
 from pipeline.metrics import SCORES, predict_cases, score_all, summarise
 from pipeline.io import write_json, write_text
 from pipeline.models import check_model_params, checkpoints, load_checkpoint
@@ -37,14 +38,10 @@ def add_arguments(parser) -> None:
                                          "models (<models>/<split>/) on its own test table; folds are summarised")
     parser.add_argument("--headline", help="also write the headline cells here (small JSON, for dvc exp show)")
     parser.add_argument("--normalisation", help="normalisation.json of the dataset: errors in degrees, pixels, deg/s too")
-
-
-def scored_set(sets: dict, rows: str) -> str:
-    """The row set that every reader of the metrics scores (written as ``scored``): the
-    window's when ``evaluate.rows`` is ``window`` and the file is sequential, else all."""
-    if rows == "window":
-        return next((k for k in sets if k.startswith("rows_")), "all")
-    return "all"
+    parser.add_argument("--rows", choices=ROWS, default="all",
+                        help="the row set every reader scores (written as 'scored': the headline, summarise, the "
+                             "report and compare read it): all, or window (a sequential test file's window, "
+                             "evaluate.window)")
 
 
 def row_sets(rows: np.ndarray, meta: dict, window) -> dict[str, np.ndarray]:
@@ -257,7 +254,7 @@ def single_result(args, prm, norm, test_path, models) -> dict:
     seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
     described = {k: v for k, v in meta.items() if k != "features"}  # the table's schema is the table's, not a score's
     result = {"test": {"path": str(test_path), **described}, "seeds": seeds, "checkpoints": [str(p) for p in paths],
-              "paper": {s.name: s.paper for s in SCORES}, "scored": scored_set(sets, prm.evaluate.rows),
+              "paper": {s.name: s.paper for s in SCORES}, "scored": scored_set(sets, args.rows),
               "scores": {k: score_block(idx, per_seed[k], units[k]) for k, idx in sets.items()}}
     for k in result["scores"]:
         result["scores"][k]["margins"] = margins({n: v["median"] for n, v in result["scores"][k]["summary"].items()})
@@ -268,7 +265,7 @@ def single_result(args, prm, norm, test_path, models) -> dict:
 
 def headline(result: dict) -> dict:
     """The 13 cells (the validation's fold means, or the medians on the scored row set: the
-    test file's window with the study's evaluate.rows),
+    test file's window with the study's --rows window),
     the worst cell's margin to the paper, and the one-step prediction of self beside hold and
     constant velocity: a few tens of numbers for `dvc exp show`."""
     if "validation" in result:
@@ -276,7 +273,7 @@ def headline(result: dict) -> dict:
         out = {"protocol": f"{val['protocol']['folds']} folds by {val['protocol']['by']}",
                "cells": {k: round(v, 4) for k, v in val["mean"].items()}, "margins": val["margins"]}
     else:
-        name = result.get("scored", "all")  # evaluate.rows: the row set every reader scores
+        name = result.get("scored", "all")  # --rows: the row set every reader scores
         block = result["scores"][name]
         out = {"protocol": f"test file, {name}",
                "cells": {k: round(v["median"], 4) for k, v in block["summary"].items()}, "margins": block["margins"]}

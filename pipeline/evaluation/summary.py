@@ -22,10 +22,9 @@ from pathlib import Path
 from pipeline import seeds as S
 from pipeline.errors import DataError
 from pipeline.io import field, read_json, write_json, write_text
-from pipeline.metrics import scored_rows
+from pipeline.evaluation.scored import scored_rows
 from pipeline.paper import TABLE3 as PAPER  # the paper's Table 3: (MSE%, the unit figure it gives)
 from pipeline.paper import TABLE3_LABELS as MODALITY_NAMES  # its row labels
-from pipeline.paper import IMITATION_PROTOCOL
 from pipeline.capture.agents import check_name
 
 log = logging.getLogger(__name__)
@@ -34,6 +33,12 @@ log = logging.getLogger(__name__)
 # the paper's others' rows (Table 3), by observed agent (pipeline/capture/agents); any other agent
 # scored gets a row of its own, with no paper number
 OTHERS_LABELS = {"piano_human": "Piano playing", "free_motion": "Free motion"}
+# How the paper ran its imitation (its Section 4.4): the piano demonstration 3 times ("Results of
+# 3 repetitions of this task"), a person playing two keys; the Cartesian baseline's 1.07 % is the
+# iCub's built-in Cartesian controller, from the text (not a row of its Table 3)
+IMITATION_PROTOCOL: dict[str, object] = {"piano_runs": 3, "piano_keys": 2,
+                                         "cartesian": "the iCub's built-in Cartesian controller (the paper's text, "
+                                                      "Section 4.4; not in its Table 3)"}
 OTHERS_PROTOCOL = ("the paper's others' data were Kinect 3D positions of a person with one coordinate dropped (free "
                    "motion: the Imperial-PRL KSC dataset); ours are simulated agents seen through the robot's eyes "
                    "and tracked, on paths built inside the babbled range")

@@ -13,7 +13,8 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pipeline.paper import IMITATION_PROTOCOL as PROTOCOL, TABLE3 as T3
+from pipeline.evaluation.summary import IMITATION_PROTOCOL as PROTOCOL
+from pipeline.paper import TABLE3 as T3
 from pipeline.report import inputs as I
 
 

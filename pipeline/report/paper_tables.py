@@ -53,7 +53,7 @@ def simulated_scores(rec: dict, path, babbling: dict | None) -> list[str]:
     """Table 2 and Table 4's cases of the main pipeline's model, with the paper's beside: MSE%,
     and the error in units as the paper gives it (an RMS error: its text's degrees, pixels per
     image axis, deg/s; ours the RMSE over the same channels), on the scored row set."""
-    from pipeline.metrics import scored_rows
+    from pipeline.evaluation.scored import scored_rows
 
     scored = scored_rows(rec, path)
     block = I.get(rec, path, f"scores/{scored}")

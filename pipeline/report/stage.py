@@ -21,7 +21,7 @@ from pipeline import params as P
 from pipeline.errors import DataError
 from pipeline.evaluation.compare import chart
 from pipeline.io import write_text
-from pipeline.metrics import scored_rows
+from pipeline.evaluation.scored import scored_rows
 from pipeline.paper import TABLE3 as T3, TABLE3_UNITS as U
 from pipeline.report import figures as FIG, inputs as I, page as PG, sources as SRC
 from pipeline.report.config import ReportConfig, from_params
@@ -238,11 +238,18 @@ def build(args, cfg) -> tuple[str, list[Path], dict]:
     return b.page.render(INTRO), b.page.links, b.times
 
 
+# The paper's training and data settings that this project departs from (docs/departures.md):
+# its Section 3 ("The ReLU activation function is used throughout the network") and Appendix B
+# (80000 epochs, learning rate 0.00005, batch 1000), and the authors' data (sound: the MIDI note
+# over their highest note, 72; the babbling: u_j = a_j sin(w t), a_j random per cycle)
+PAPER = {"activation": "relu", "nll": "the plain Gaussian NLL", "latent": "a sample", "input_noise": "none",
+         "epochs": 80000, "lr": 5e-5, "batch_size": 1000, "babbling": "random amplitudes per cycle",
+         "highest_note": 72, "std": "the model's own"}
+
+
 def departures_lines(page, prm: dict) -> list[str]:
     """The model and data as this run sets them against the paper's, each with its link to
     docs/departures.md: read from params.yaml, so an ablation's page says what it ran."""
-    from pipeline.paper import TRAINING as PAPER
-
     g = lambda section, key, default="?": (prm.get(section) or {}).get(key, default)  # noqa: E731
     link = page.departures()
     beta = g("train", "nll_beta")
@@ -346,9 +353,8 @@ def reconstruction_section(b: Build) -> None:
     else:
         scored = scored_rows(rec, b.args.reconstruction)
         block = I.get(rec, b.args.reconstruction, f"scores/{scored}")
-        s.body += [f"**Rows scored:** `{scored}`, {block['rows']} rows of the simulated test split (`evaluate.rows` in "
-                   "`params.yaml`, written as `scored` in reconstruction.json): every simulated reconstruction cell "
-                   "on this page (Tables 2 and 4 here, the summary, the comparison) and `metrics/headline.json` "
+        s.body += [f"**Rows scored:** `{scored}`, {block['rows']} rows of the simulated test split (`evaluate --rows`, "
+                   "written as `scored` in reconstruction.json): every simulated reconstruction cell on this page (Tables 2 and 4 here, the summary, the comparison) and `metrics/headline.json` "
                    "score this one row set.", "",
                    f"The pipeline's model on it, from {b.source(b.args.reconstruction)}; Table 4's three cases below "
                    "Table 2's ten:", "",

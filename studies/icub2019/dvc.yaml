@@ -58,7 +58,7 @@ stages:
   evaluate:
     cmd: >-
       python -m pipeline evaluate --params params.yaml --splits data/splits --models models
-      --metrics reports/metrics.json --table reports/table.md --headline metrics.json
+      --metrics reports/metrics.json --table reports/table.md --headline metrics.json --rows window
     deps:
       - ../../pipeline/workers.py
       - ../../pipeline/capture/__init__.py

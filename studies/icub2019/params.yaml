@@ -103,4 +103,3 @@ evaluate:
   window:                # rows 100-1099 of a sequential test file, the authors' window
   - 100
   - 1100
-  rows: window           # with a test file, its window is the scored set (without one: the validation folds)

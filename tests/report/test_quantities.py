@@ -1,7 +1,7 @@
 """One value per quantity: every simulated cell the page shows in more than one place (the
 reconstruction table, the comparison, the summary, the prediction and imitation tables) has one
 value there and the headline's, and every reader scores the one row set reconstruction.json
-names (`scored`, `evaluate.rows`)."""
+names (`scored`, `evaluate --rows`)."""
 
 from __future__ import annotations
 
@@ -82,3 +82,25 @@ def test_every_reader_scores_the_row_set_the_metrics_name(inputs, tmp_path):
     assert head["protocol"].endswith("rows_100_106 (7 rows)")
     assert head["cells"]["forward_model"] == round(window["summary"]["forward_model"]["median"], 4)
     assert against(found, head) == {}
+
+
+def test_evaluate_names_the_set_it_was_told_to_score(small, tmp_path):
+    """`evaluate --rows window` on a sequential file names its window as `scored` (the study's
+    evaluate); the default names all rows; the headline reads the named one."""
+    import yaml
+
+    prm = yaml.safe_load(small["params"].read_text())
+    prm["evaluate"] = {"window": [2, 8]}
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(prm))
+    base = ["evaluate", "--params", str(tmp_path / "params.yaml"), "--test", str(small["test"]),
+            "--models", str(small["model"]), "--table", str(tmp_path / "t.md")]
+    for rows, scored in ((None, "all"), ("window", "rows_2_7")):
+        out = tmp_path / f"{rows}.json"
+        assert main([*base, "--metrics", str(out), *(["--rows", rows] if rows else [])]) == 0
+        doc = json.loads(out.read_text())
+        assert doc["scored"] == scored and set(doc["scores"]) == {"all", "rows_2_7"}
+        assert f"Rows scored: {scored} (" in (tmp_path / "t.md").read_text().split("(the scored set")[0].splitlines()[-1]
+        from pipeline import headline as H
+
+        head = H.headline(rec=doc)
+        assert head["cells"]["forward_model"] == round(doc["scores"][scored]["summary"]["forward_model"]["median"], 4)
