@@ -69,9 +69,10 @@ def test_the_study_stages_end_to_end_on_a_test_file(tmp_path):
 
     metrics, table, head = tmp_path / "metrics.json", tmp_path / "table.md", tmp_path / "head.json"
     assert main(["evaluate", "--params", str(params), "--splits", str(d / "splits"), "--models", str(m),
-                 "--metrics", str(metrics), "--table", str(table), "--headline", str(head)]) == 0
+                 "--metrics", str(metrics), "--table", str(table), "--headline", str(head),
+                 "--rows", "window"]) == 0  # as the study's evaluate stage: the window is the scored set
     result = json.loads(metrics.read_text())
-    assert result["seeds"] == [0, 1]
+    assert result["seeds"] == [0, 1] and result["scored"] == "rows_100_149"
     # a sequential test file: all rows and the authors' window (rows 100-1099, cut to 100-149)
     assert set(result["scores"]) == {"all", "rows_100_149"}
     assert result["scores"]["rows_100_149"]["rows"] == 50
