@@ -19,6 +19,7 @@ from pipeline.paper import TABLE3_UNITS as U
 from pipeline.dataset.normalisation import Normalisation, physical_errors
 from pipeline.errors import DataError
 from pipeline.evaluation import self_prediction
+from pipeline.evaluation.scored import ROWS, scored_set
 from pipeline.metrics import SCORES, predict_cases, score_all, summarise
 from pipeline.io import write_json, write_text
 from pipeline.models import check_model_params, checkpoints, load_checkpoint
@@ -37,6 +38,10 @@ def add_arguments(parser) -> None:
                                          "models (<models>/<split>/) on its own test table; folds are summarised")
     parser.add_argument("--headline", help="also write the headline cells here (small JSON, for dvc exp show)")
     parser.add_argument("--normalisation", help="normalisation.json of the dataset: errors in degrees, pixels, deg/s too")
+    parser.add_argument("--rows", choices=ROWS, default="all",
+                        help="the row set every reader scores (written as 'scored': the headline, summarise, the "
+                             "report and compare read it): all, or window (a sequential test file's window, "
+                             "evaluate.window)")
 
 
 def row_sets(rows: np.ndarray, meta: dict, window) -> dict[str, np.ndarray]:
@@ -77,7 +82,9 @@ def markdown(result: dict) -> str:
     by_name = {s.name: s for s in SCORES}
     for set_name, block in result["scores"].items():
         n = result["seeds"]
-        lines += [f"### Rows scored: {set_name} ({block['rows']} rows, {len(n)} seed(s))", "",
+        scored = " (the scored set: `scored`, what the headline, summary and report read)" \
+            if set_name == result.get("scored") else ""
+        lines += [f"### Rows scored: {set_name} ({block['rows']} rows, {len(n)} seed(s)){scored}", "",
                   "MSE% = mean squared error on the [-1, 1] scale / 4 x 100; "
                   + ("median [Q1; Q3] over seeds." if len(n) > 1 else "one seed."), "",
                   "**Table 2: reconstruction** (input: complete / vision only; scored on each modality)", "",
@@ -93,14 +100,15 @@ def markdown(result: dict) -> str:
             s = by_name[name]
             lines.append(f"| {s.label} | {s.case} | {', '.join(s.on)} | {fmt(block['summary'][name])} | {s.paper:.2f} |")
         if "physical" in block:
-            lines += ["", "**In physical units** (mean absolute error; RMSE in brackets; median over seeds). "
+            lines += ["", "**In physical units** (RMSE, as the paper's figures, which are RMS values; the mean "
+                      "absolute error in brackets; median over seeds; v per image axis). "
                       f"The paper: joints {U['q'][0][1]} / {U['q'][1][1]} deg, vision {U['v'][0][1]} px, "
                       f"motor {U['u'][0][1]} / {U['u'][1][1]} deg/s (complete / vision only).", "",
-                      "| modality | unit | complete | vision only |", "|---|---|---|---|"]
+                      "| modality | unit | complete: RMSE (MAE) | vision only: RMSE (MAE) |", "|---|---|---|---|"]
             ph = block["physical"]
             for m in PHYSICAL:
                 c, v = ph[f"complete.{m}"], ph[f"partial.{m}"]
-                lines.append(f"| {m} | {c['unit']} | {c['mae']:.2f} ({c['rmse']:.2f}) | {v['mae']:.2f} ({v['rmse']:.2f}) |")
+                lines.append(f"| {m} | {c['unit']} | {c['rmse']:.2f} ({c['mae']:.2f}) | {v['rmse']:.2f} ({v['mae']:.2f}) |")
         met = sum(block["summary"][s.name]["median"] <= s.paper for s in SCORES)
         lines += ["", f"Medians at or below the paper's: {met} of {len(SCORES)}.", ""]
     if "validation" in result:
@@ -231,7 +239,7 @@ def split_result(args, prm, norm) -> dict:
     protocol = {"by": meta.get("fragments") and "fragments" or "samples", "folds": len(names),
                 "seeds_per_fold": len(folds[names[0]]["seeds"])}
     result = {"test": {"path": str(root), "splits": names}, "seeds": seeds_all, "checkpoints": ckpts,
-              "paper": {s.name: s.paper for s in SCORES},
+              "paper": {s.name: s.paper for s in SCORES}, "scored": "validation",
               "scores": {"validation": score_block(range(total), pooled, units_all)},
               "validation": validation_summary(folds, protocol)}
     if prediction:
@@ -246,7 +254,7 @@ def single_result(args, prm, norm, test_path, models) -> dict:
     seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
     described = {k: v for k, v in meta.items() if k != "features"}  # the table's schema is the table's, not a score's
     result = {"test": {"path": str(test_path), **described}, "seeds": seeds, "checkpoints": [str(p) for p in paths],
-              "paper": {s.name: s.paper for s in SCORES},
+              "paper": {s.name: s.paper for s in SCORES}, "scored": scored_set(sets, args.rows),
               "scores": {k: score_block(idx, per_seed[k], units[k]) for k, idx in sets.items()}}
     for k in result["scores"]:
         result["scores"][k]["margins"] = margins({n: v["median"] for n, v in result["scores"][k]["summary"].items()})
@@ -256,7 +264,8 @@ def single_result(args, prm, norm, test_path, models) -> dict:
 
 
 def headline(result: dict) -> dict:
-    """The 13 cells (the validation's fold means, or the medians on the test file's window),
+    """The 13 cells (the validation's fold means, or the medians on the scored row set: the
+    test file's window with the study's --rows window),
     the worst cell's margin to the paper, and the one-step prediction of self beside hold and
     constant velocity: a few tens of numbers for `dvc exp show`."""
     if "validation" in result:
@@ -264,7 +273,7 @@ def headline(result: dict) -> dict:
         out = {"protocol": f"{val['protocol']['folds']} folds by {val['protocol']['by']}",
                "cells": {k: round(v, 4) for k, v in val["mean"].items()}, "margins": val["margins"]}
     else:
-        name = next((k for k in result["scores"] if k.startswith("rows_")), "all")
+        name = result.get("scored", "all")  # --rows: the row set every reader scores
         block = result["scores"][name]
         out = {"protocol": f"test file, {name}",
                "cells": {k: round(v["median"], 4) for k, v in block["summary"].items()}, "margins": block["margins"]}
