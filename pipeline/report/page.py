@@ -272,7 +272,53 @@ def protocol_notes(m: dict, path, real: bool = False, departures: str = DEPARTUR
                      "simulated agents seen through the robot's eyes and tracked, on paths built inside the babbled "
                      "range" + (f" (samples outside it: {out})" if out else "") + ", so neither row is the paper's "
                      "dataset.")
-    return " ".join(notes)
+        notes.append(others_note(others))
+    return " ".join(n for n in notes if n)
+
+
+def _mse(d) -> float | None:
+    v = (d or {}).get("mse_percent")
+    return v if isinstance(v, (int, float)) else None
+
+
+def others_note(others: dict) -> str:
+    """Where the self-model loses to a baseline on another agent, why (docs/prediction.md) and
+    the measured variant beside it, read from prediction.json's ``others``."""
+    parts, loses = [], False
+    for name, o in others.items():
+        one = o.get("one_step") or {}
+        base = {k: _mse(v) for k, v in (one.get("baselines") or {}).items()}
+        base = {k: v for k, v in base.items() if v is not None}
+        model = _mse(one)
+        if model is None or not base:
+            continue
+        best = min(base, key=base.get)
+        loses = loses or model >= base[best]
+        text = f"{name}: the model {model:.3f} against {best.replace('_', ' ')} {base[best]:.3f}"
+        variants = o.get("variants") or {}
+        blend, damped = _mse((variants.get("blend_cv") or {}).get("one_step")), \
+            _mse((variants.get("damped_cv") or {}).get("one_step"))
+        if blend is not None:
+            text += f", the variant blend_cv {blend:.3f}"
+        if damped is not None:
+            text += f", the model-free damped constant velocity {damped:.3f}"
+        far = [(h, _mse(e), {k: _mse(v) for k, v in (e.get("baselines") or {}).items()})
+               for h, e in sorted((o.get("multi_step") or {}).items(), key=lambda kv: int(kv[0])) if h in ("5", "10")]
+        wins = [h for h, v, b in far if v is not None and b and all(x is not None and v < x for x in b.values())]
+        if wins:
+            text += f"; at {' and '.join(wins)} steps the model beats both baselines"
+        parts.append(text)
+    if not parts:
+        return ""
+    if not loses:
+        return "**Others, one step ahead** (MSE%): " + "; ".join(parts) + "."
+    return ("**Others, one step ahead** (MSE%): " + "; ".join(parts) + ". Where the default model loses: it is the robot's "
+            "self-model: it learnt v_k, v_(k-1) -> v_(k+1) from the robot's own motion only, so another agent's "
+            "hand is predicted to move as the robot's arm would, and its predicted std does not flag the other "
+            "agent; at one step, where holding still or constant velocity is already close, that costs it. "
+            "blend_cv weighs the model against constant velocity by their variances, both fitted on the robot's "
+            "own training pairs (nothing from the other agents); the model-free damped constant velocity is the "
+            "reference it does not beat (`docs/prediction.md`, 'Why the default cannot').")
 
 
 def swing_table(m: dict, path) -> list[str]:

@@ -342,3 +342,23 @@ def test_the_page_without_the_study_and_with_its_validation_only(inputs, tmp_pat
     assert main(["report", *args, "--out", str(page), "--figures", str(tmp_path / "f")]) == 0
     text = page.read_text().split("## Simulated data")[0]
     assert "Validation protocol: 5 folds of whole fragments." in text and "| spread over folds |" in text
+
+
+def test_the_others_note_says_why_the_model_loses_and_shows_the_variant():
+    from pipeline.report.page import others_note
+
+    def step(x, hold, cv):
+        return {"mse_percent": x, "baselines": {"hold": {"mse_percent": hold}, "constant_velocity": {"mse_percent": cv}}}
+
+    others = {"piano_human": {"one_step": step(0.32, 0.25, 0.26),
+                              "multi_step": {"5": step(2.6, 2.8, 3.1), "10": step(6.0, 5.0, 9.0)},
+                              "variants": {"blend_cv": {"one_step": {"mse_percent": 0.23}},
+                                           "damped_cv": {"one_step": {"mse_percent": 0.19}}}}}
+    text = others_note(others)
+    assert "piano_human: the model 0.320 against hold 0.250, the variant blend_cv 0.230, the model-free damped " \
+           "constant velocity 0.190; at 5 steps the model beats both baselines" in text
+    assert "Where the default model loses" in text and "Why the default cannot" in text
+    # a model that beats both says so without the explanation
+    others["piano_human"]["one_step"] = step(0.2, 0.25, 0.26)
+    assert "loses" not in others_note(others) and others_note(others).startswith("**Others, one step ahead**")
+    assert others_note({}) == ""
