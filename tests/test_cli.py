@@ -44,8 +44,10 @@ def test_help_shows_defaults(capsys):
 
 def test_train_and_evaluate_default_to_the_main_pipeline():
     train = parser_of("train").parse_args([])
-    assert (train.params, train.train, train.test, train.out_dir, train.live_dir) == (
-        "params.yaml", "data/processed/train.parquet", "data/processed/test.parquet", "models/mvae", "dvclive")
+    # train scores its curves on the validation split and never reads the test split
+    assert (train.params, train.train, train.validation, train.out_dir, train.live_dir) == (
+        "params.yaml", "data/processed/train.parquet", "data/processed/validation.parquet", "models/mvae", "dvclive")
+    assert not hasattr(train, "test")
     ev = parser_of("evaluate").parse_args([])
     assert (ev.params, ev.test, ev.models, ev.metrics, ev.table) == (
         "params.yaml", "data/processed/test.parquet", "models/mvae",
