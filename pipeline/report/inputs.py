@@ -92,6 +92,22 @@ def frames(path) -> pd.DataFrame:
     return _read(path, FRAMES, "frames")
 
 
+def frames_info(path) -> dict | None:
+    """The frames table's own info (``frames.info``: the tracker's noise, the hand-centre
+    model...), from its parquet metadata alone; None where the table or its info is absent."""
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        raw = (pq.read_schema(path).metadata or {}).get(b"pipeline")
+        info = json.loads(raw) if raw else None
+    except (OSError, ValueError, pa.ArrowException):
+        return None
+    return info if isinstance(info, dict) else None
+
+
 def metrics(path) -> dict:
     return read_json(path, dict, "metrics file")  # missing, a folder, not UTF-8, not JSON, not an object
 

@@ -140,6 +140,34 @@ def tracking_table(m: dict, path) -> list[str]:
     return lines
 
 
+def tracking_caveats(m: dict, path, info: dict | None) -> list[str]:
+    """What the tracking headline is and is not: the hand-centre model's reference (the
+    simulator's ground truth), the noise injected after it, the paper's tracked point scored
+    against the same reference. Read from tracking.json and the frames table's info."""
+    ref = headline_reference(m, path)
+    cm = m.get("centre_model") if isinstance(m.get("centre_model"), dict) else {}
+    noise = ((info or {}).get("tracker_noise") or {}).get("px")
+    feature = ((m.get("overall") or {}).get(ref) or {}).get("feature_mean") or {}
+    parts = []
+    if cm.get("applied"):
+        fits = [f"{eye} {f2((cm.get(eye) or {}).get('fit_residual_median_px'))}" for eye in ("left", "right")
+                if (cm.get(eye) or {}).get("fit_residual_median_px") is not None]
+        parts.append("The reported point is the tracker's blob corrected by a hand-centre model (`centre_model`) "
+                     f"fitted to {cm.get('label', 'the simulator ground truth')}: a reference no robot has. Its fit "
+                     "alone is within " + (", ".join(fits) + " px (median residual)" if fits else "a fraction of a px"))
+    if noise:
+        parts.append(f"then white noise of {f2(noise)} px per image axis is added to the reported position "
+                     "(`track.noise_px`, tuned so that the one-step hold-still and constant-velocity errors match the real "
+                     f"tracker's), so the headline's {f2(((m.get('overall') or {}).get(ref) or {}).get('median_px'))} px "
+                     "is mostly that noise")
+    if feature.get("median_px") is not None:
+        parts.append(f"the paper's own tracked point, the mean of the OpenCV features (`feature_mean`), is "
+                     f"{f2(feature['median_px'])} px (median) from the same reference")
+    if not parts:
+        return []
+    return ["**What the tracking figure is:** " + "; ".join(parts) + "."]
+
+
 def _pair(s: dict | None, nd: int = 3) -> str:
     """MSE% and the px RMSE per image axis of a scored entry: '0.047 % (1.93 px)' (the
     paper's pixel figures are RMS values: e = sqrt(MSE% / 100) x range)."""

@@ -140,10 +140,19 @@ def twin_table(babbling: dict, path) -> str:
     except (KeyError, TypeError) as exc:  # verdicts without their values: the scale checks above still hold
         return f"`{path}` holds the verdicts but not the statistics' values (no {exc}): no table of the twin."
     out = babbling.get("out_of_tolerance") or []
+    exact = {k: v for k, v in (babbling.get("exact_projection") or {}).items()
+             if isinstance(v, dict) and v.get("in_tolerance") is False}
+    verdict = (f"Out of tolerance: {', '.join(out)} (docs/simulation.md says why)." if out
+               else "Every statistic of the tracked v above is within tolerance.")
+    if exact:
+        # the same statistics on the hand's exact projection: what the injected tracker noise does
+        verdict += (" On the exact projection of the hand (`exact_projection`: no tracker, no noise) "
+                    + ", ".join(f"`{k}` is {PG.f2(v.get('value'), 3)} (accepted {PG.f2((v.get('accepted') or [None])[0], 3)}"
+                                f"-{PG.f2((v.get('accepted') or [None, None])[-1], 3)})" for k, v in exact.items())
+                    + ": out of tolerance. White noise is injected into the tracked positions (`track.noise_px`, "
+                      "tuned on these two errors), and it is what brings them in.")
     return (f"The babbling against the real robot's (`{path}`: v {babbling.get('v', 'see the file')}):\n\n"
-            + table + "\n\n" + (f"Out of tolerance: {', '.join(out)} (docs/simulation.md says why)."
-                                  if out else "Every statistic is within tolerance.")
-            + (f"\n\n{held_out}" if held_out else ""))
+            + table + "\n\n" + verdict + (f"\n\n{held_out}" if held_out else ""))
 
 
 def study_section(page, s, args) -> None:
@@ -327,7 +336,8 @@ def tracking_section(b: Build) -> None:
                    f"stereo frames its median error is {PG.f2(ov[ref]['median_px'])} px (95th percentile "
                    f"{PG.f2(ov[ref]['p95_px'])} px) against the headline reference `{ref}`; the paper reports no "
                    f"tracking error. From {b.source(b.args.tracking)}:", "",
-                   *PG.tracking_table(tr, b.args.tracking), ""]
+                   *PG.tracking_table(tr, b.args.tracking), "",
+                   *PG.tracking_caveats(tr, b.args.tracking, I.frames_info(b.args.frames)), ""]
         s.links.append(Path(b.args.tracking))
     for path in b.args.tracking_others or []:
         tracking_other(b, s, path)

@@ -362,3 +362,32 @@ def test_the_others_note_says_why_the_model_loses_and_shows_the_variant():
     others["piano_human"]["one_step"] = step(0.2, 0.25, 0.26)
     assert "loses" not in others_note(others) and others_note(others).startswith("**Others, one step ahead**")
     assert others_note({}) == ""
+
+
+def test_the_tracking_caveats_name_the_ground_truth_fit_the_noise_and_the_papers_point():
+    from pipeline.report.page import tracking_caveats
+
+    m = {"headline": "mesh_centroid", "overall": {"mesh_centroid": {"median_px": 1.42, "feature_mean": {"median_px": 20.4}}},
+         "centre_model": {"applied": True, "label": "the hand's true projection", "left": {"fit_residual_median_px": 0.062},
+                          "right": {"fit_residual_median_px": 0.046}}}
+    text = " ".join(tracking_caveats(m, "tracking.json", {"tracker_noise": {"px": 1.2, "seed": 0}}))
+    assert "fitted to the hand's true projection: a reference no robot has" in text
+    assert "left 0.06, right 0.05 px" in text and "white noise of 1.20 px per image axis" in text
+    assert "headline's 1.42 px is mostly that noise" in text and "20.40 px (median)" in text
+    # no noise in the frames' info: no noise claim
+    assert "noise" not in " ".join(tracking_caveats(m, "tracking.json", None)).replace("noise_px", "")
+    assert tracking_caveats({"headline": "mesh_centroid", "overall": {}}, "t", None) == []
+
+
+def test_the_twin_table_says_when_the_exact_projection_is_out_of_tolerance():
+    from pipeline.report.stage import twin_table
+
+    stat = {"value": 0.2, "authors": 0.19, "accepted": [0.114, 0.266], "in_tolerance": True, "tolerance": {"kind": "rel", "size": 0.4},
+            "source": "s", "tuned_by": "track.noise_px"}
+    b = {"statistics": {"constant_velocity_mse_percent.v": stat}, "out_of_tolerance": [],
+         "exact_projection": {"constant_velocity_mse_percent.v": {**stat, "value": 0.016, "in_tolerance": False}}}
+    text = twin_table(b, "babbling.json")
+    assert "`constant_velocity_mse_percent.v` is 0.016 (accepted 0.114-0.266): out of tolerance" in text
+    assert "White noise is injected" in text
+    del b["exact_projection"]
+    assert "White noise" not in twin_table(b, "babbling.json")
