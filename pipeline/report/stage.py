@@ -282,7 +282,8 @@ def departures_lines(page, prm: dict) -> list[str]:
     return ["The model on this page is the paper's architecture (the multimodal VAE of its Appendix B) trained with "
             "its four-case augmentation, but not the paper's method as published: it departs from it where the "
             f"table below says, each one a parameter of `params.yaml`, every row explained in {link}. So \"the "
-            "model\" below is this project's MVAE, not the paper's trained network.", "",
+            "model\" below is this project's MVAE, not the paper's trained network. The real-data study above "
+            "departs in the same places with its own values, chosen on its folds (`studies/icub2019/params.yaml`).", "",
             "| what | the paper | this run (`params.yaml`) |", "|---|---|---|",
             *[f"| {what} | {paper} | {ours} |" for what, paper, ours in rows], ""]
 
@@ -581,7 +582,7 @@ def recordings_section(b: Build) -> None:
 
 
 # the page's sections, top to bottom
-SECTIONS = (departures_section, real_data_section, scale_section, tracking_section, reconstruction_section, prediction_section,
+SECTIONS = (real_data_section, departures_section, scale_section, tracking_section, reconstruction_section, prediction_section,
             imitation_section, comparison_section, summary_section, training_section, recordings_section)
 
 

@@ -391,3 +391,8 @@ def test_the_twin_table_says_when_the_exact_projection_is_out_of_tolerance():
     assert "White noise is injected" in text
     del b["exact_projection"]
     assert "White noise" not in twin_table(b, "babbling.json")
+
+
+def test_the_first_section_is_the_like_for_like_result_on_the_real_data(built):
+    headings = [line for line in built.read_text().splitlines() if line.startswith("## ")]
+    assert headings[0].startswith("## The real iCub data"), headings[:3]
