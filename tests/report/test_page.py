@@ -394,5 +394,5 @@ def test_the_twin_table_says_when_the_exact_projection_is_out_of_tolerance():
 
 
 def test_the_first_section_is_the_like_for_like_result_on_the_real_data(built):
-    headings = [line for line in built.read_text().splitlines() if line.startswith("## ")]
+    headings = [line for line in built.read_text().splitlines() if line.startswith("## ") and line != "## Contents"]
     assert headings[0].startswith("## The real iCub data"), headings[:3]
