@@ -22,6 +22,7 @@ and the worst cell's margin at the end.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import sys
 import tempfile
@@ -117,8 +118,6 @@ def main() -> int:
 
     prm = P.load(args.params)
     if args.epochs:
-        import dataclasses
-
         prm = dataclasses.replace(prm, train=dataclasses.replace(prm.train, epochs=args.epochs))
     torch.set_num_threads(1)
     with tempfile.TemporaryDirectory() as tmp:
