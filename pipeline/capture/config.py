@@ -43,6 +43,9 @@ class BabbleConfig:
     near_plane: float = 0.05  # m: past the head shell
     far_plane: float = 3.0  # m
     keyboard_position: tuple = (-0.33, 0.32, 0.027)  # m, world: centre of the key tops
+    # the fingertip contact: [x, y, z, radius] (m, hand link frame), a sphere added to the hand's
+    # collision shape (the same rigid link; the eyes see the same hand); None: the mesh alone
+    fingertip: tuple | None = None
     touch_threshold: float = 0.01  # on the mean taxel activation (0-1)
     image_format: str = "png"  # png (lossless) or jpeg
     jpeg_quality: int = 90
@@ -60,6 +63,7 @@ class BabbleConfig:
         d = dataclasses.asdict(self)
         d["joint_limits"] = {j: list(self.joint_limits[j]) for j in JOINTS}
         d["keyboard_position"] = list(self.keyboard_position)
+        d["fingertip"] = None if self.fingertip is None else list(self.fingertip)
         d["home"] = {j: self.home[j] for j in JOINTS}
         d["reach"] = list(self.reach)
         return d
@@ -154,8 +158,16 @@ def _shape(d: dict) -> dict:
     kp = d["keyboard_position"]
     if not isinstance(kp, (list, tuple)) or len(kp) != 3:
         raise ParamError(f"{SECTION}.keyboard_position", f"expected [x, y, z] in metres, got {kp!r}")
+    tip = d.get("fingertip")
+    if tip is not None:
+        if not isinstance(tip, (list, tuple)) or len(tip) != 4:
+            raise ParamError(f"{SECTION}.fingertip", f"expected [x, y, z, radius] in metres (the hand link's frame) "
+                             f"or null, got {tip!r}")
+        tip = tuple(_number(f"fingertip[{i}]", v, lo=-0.2, hi=0.2) for i, v in enumerate(tip[:3])) + \
+            (_number("fingertip[3]", tip[3], positive=True, hi=0.02),)
     return {"home": {j: _number(f"home.{j}", home[j], lo=0.0, hi=1.0) for j in JOINTS}, "reach": reach,
-            "keyboard_position": tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp))}
+            "keyboard_position": tuple(_number(f"keyboard_position[{i}]", v) for i, v in enumerate(kp)),
+            "fingertip": tip}
 
 
 def _joint_limits(lims) -> dict:

@@ -42,7 +42,8 @@ def scene_config(cfg: BabbleConfig) -> SceneConfig:
     return SceneConfig(physics_rate=cfg.physics_rate, eye_tilt=cfg.eye_tilt,
                        eye_version=cfg.eye_version, near_plane=cfg.near_plane,
                        far_plane=cfg.far_plane, keyboard_position=tuple(cfg.keyboard_position),
-                       touch_threshold=cfg.touch_threshold)
+                       touch_threshold=cfg.touch_threshold,
+                       fingertip=None if cfg.fingertip is None else tuple(cfg.fingertip))
 
 
 def versions() -> dict[str, str]:

@@ -124,7 +124,19 @@ def _freeze_joints(root: ET.Element, moving: set[str]) -> None:
                     joint.remove(el)
 
 
-def prepared_urdf(render_only: bool = False, rigid_body: bool = False) -> Path:
+def _add_fingertip(root: ET.Element, fingertip) -> None:
+    """A sphere (x, y, z, radius; m, hand link frame) added to the hand link's collision
+    geometry, beside its mesh: one rigid compound shape, so the sphere cannot give way under the
+    arm's push (a sphere on a link of its own, on a locked joint, gave way by 4-7 mm: measured,
+    docs/imitation.md). Only collision: the eyes see the same hand."""
+    x, y, z, radius = (float(v) for v in fingertip)
+    link = next(el for el in root.findall("link") if el.get("name") == HAND_LINK)
+    collision = ET.SubElement(link, "collision", name="fingertip")
+    ET.SubElement(collision, "origin", xyz=f"{x!r} {y!r} {z!r}", rpy="0 0 0")
+    ET.SubElement(ET.SubElement(collision, "geometry"), "sphere", radius=repr(radius))
+
+
+def prepared_urdf(render_only: bool = False, rigid_body: bool = False, fingertip=None) -> Path:
     """A copy of the model with absolute mesh paths and no Gazebo plugins, in a cache dir.
 
     ``render_only`` keeps visuals of RENDERED_LINKS only and drops every other link's visual
@@ -134,11 +146,17 @@ def prepared_urdf(render_only: bool = False, rigid_body: bool = False) -> Path:
     ``rigid_body`` freezes every joint but the right arm's and wrist's at the paper's pose:
     they never move, and as fixed joints they merge into one rigid body, which makes each
     physics step several times cheaper than holding 25 joints with motors.
+
+    ``fingertip`` (x, y, z, radius; m in the hand link's frame) adds that contact sphere to the
+    hand's collision shape (``_add_fingertip``); None leaves the model as it is. A render-only
+    copy has no collision geometry to add it to.
     """
+    if render_only:
+        fingertip = None
     src = model_file()
     share = src.parents[2]  # .../share/iCub: what package://iCub stands for
     key = hashlib.sha1(f"v2{src}{src.stat().st_mtime_ns}{render_only}{rigid_body}{RENDERED_LINKS}"
-                       f"{sorted(POSE_DEG.items())}".encode())
+                       f"{sorted(POSE_DEG.items())}{'' if fingertip is None else tuple(map(float, fingertip))}".encode())
     out = Path(tempfile.gettempdir()) / "icub_mvae_urdf" / key.hexdigest()[:16] / "model.urdf"
     if out.exists():
         return out
@@ -166,6 +184,8 @@ def prepared_urdf(render_only: bool = False, rigid_body: bool = False) -> Path:
                 mesh = el.find("geometry/mesh")
                 if mesh is not None:
                     mesh.set("filename", mesh.get("filename").replace("package://iCub", str(share)))
+    if fingertip is not None:
+        _add_fingertip(root, fingertip)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(f".tmp{os.getpid()}")
     tree.write(tmp)
@@ -177,13 +197,13 @@ class Robot:
     """The loaded iCub in one client, with name -> index maps."""
 
     def __init__(self, client: int, render_only: bool = False, rigid_body: bool = False,
-                 self_collision: bool = False):
+                 self_collision: bool = False, fingertip=None):
         self.client = client
         flags = p.URDF_MERGE_FIXED_LINKS
         if self_collision:
             flags |= p.URDF_USE_SELF_COLLISION
         with quiet_stdio():
-            self.id = p.loadURDF(str(prepared_urdf(render_only, rigid_body)), useFixedBase=True, flags=flags,
+            self.id = p.loadURDF(str(prepared_urdf(render_only, rigid_body, fingertip)), useFixedBase=True, flags=flags,
                                  physicsClientId=client)
         n = p.getNumJoints(self.id, physicsClientId=client)
         infos = [p.getJointInfo(self.id, j, physicsClientId=client) for j in range(n)]

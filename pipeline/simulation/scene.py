@@ -46,6 +46,7 @@ class SceneConfig:
     far_plane: float = 3.0
     keyboard_position: tuple[float, float, float] = (-0.30, 0.20, -0.02)
     touch_threshold: float = 0.01
+    fingertip: tuple[float, float, float, float] | None = None  # hand link frame, m: a contact sphere (robot.py)
 
 
 # A shape is left out of an eye's image only when every vertex of its mesh projects at least
@@ -273,7 +274,7 @@ class Scene:
         p.setPhysicsEngineParameter(fixedTimeStep=1.0 / config.physics_rate,
                                     deterministicOverlappingPairs=1, physicsClientId=pc)
         p.setGravity(0, 0, -9.81, physicsClientId=pc)
-        self.robot = Robot(pc, rigid_body=True, self_collision=True)
+        self.robot = Robot(pc, rigid_body=True, self_collision=True, fingertip=config.fingertip)
         self.robot.reset_pose()
         self._filter_self_collisions()
         self.piano = Piano(pc, config.keyboard_position)

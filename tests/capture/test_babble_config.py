@@ -51,3 +51,11 @@ def test_bad_file_names_the_file_and_the_key(tmp_path):
     (tmp_path / "other.yaml").write_text("train: {}\n")
     with pytest.raises(ParamError, match="section missing"):
         load(tmp_path / "other.yaml")
+
+
+@pytest.mark.parametrize("tip", [[0.0, 0.0, 0.0], [0.0, 0.0, 0.5, 0.006], [0.0, 0.0, 0.0, 0.0], [0, 0, 0, 0.05], "tip"])
+def test_a_bad_fingertip_is_a_param_error_naming_it(tip):
+    with pytest.raises(ParamError, match="babble.fingertip"):
+        from_dict({"fingertip": tip})
+    assert from_dict({"fingertip": [-0.08, 0.0, -0.02, 0.006]}).fingertip == (-0.08, 0.0, -0.02, 0.006)
+    assert from_dict({}).fingertip is None

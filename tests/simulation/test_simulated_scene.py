@@ -198,3 +198,37 @@ def test_pushing_the_hand_onto_a_key_touches_and_sounds_it(scene):
 
 def test_keys_stop_at_their_travel(scene):
     assert np.all(scene.piano.positions() >= -piano.TRAVEL - 1e-3)
+
+
+def test_the_fingertip_is_the_hands_only_contact_and_presses_one_key(tmp_path):
+    """babble.fingertip (params.yaml's): a sphere in the hand link's own collision shape, beside
+    its mesh. Pushed down onto the keyboard of params.yaml, the hand touches the keys with the
+    sphere alone (every contact point on its surface), keys sound, and never two at once; the
+    sphere is part of the rigid hand (at the hand link's frame offset, it cannot give way)."""
+    from pipeline.capture.config import load
+    from pipeline.capture.record import scene_config
+    cfg = load("params.yaml")
+    assert cfg.fingertip is not None
+    s = Scene(scene_config(cfg))
+    try:
+        shapes = p.getCollisionShapeData(s.robot.id, s.robot.hand, physicsClientId=s.physics)
+        spheres = [sh for sh in shapes if sh[2] == p.GEOM_SPHERE]
+        assert len(shapes) >= 2 and len(spheres) == 1 and spheres[0][3][0] == pytest.approx(cfg.fingertip[3])
+        centre, radius = np.array(cfg.fingertip[:3]), cfg.fingertip[3]
+        above, press = np.array([-27.4, 33.2, -1.9, 56.0]), np.array([-37.0, 29.0, -8.5, 43.5])  # babbled: over D, on D
+        s.set_arm_positions(above)
+        for _ in range(10):
+            s.step()
+        events, contacts, most = [], 0, 0
+        s.set_arm_velocity((press - above) / 2.0)  # down onto the key in 2 s
+        for _ in range(480):
+            events += s.step()
+            pos, rot = s.robot.link_pose(s.robot.hand)
+            for c in p.getContactPoints(bodyA=s.robot.id, bodyB=s.piano.id, linkIndexA=s.robot.hand,
+                                        physicsClientId=s.physics):
+                contacts += 1
+                assert abs(np.linalg.norm(rot.T @ (np.array(c[5]) - pos) - centre) - radius) < 1e-3
+            most = max(most, sum(s.piano.sounding))
+        assert contacts > 0 and any(e.kind == "note_on" for e in events) and most == 1
+    finally:
+        s.close()
