@@ -9,6 +9,7 @@ from pipeline.params import from_dict, require
 SECTION = "imitate"
 COMMANDS = ("u_prev", "u_t", "ramp")
 PIANO_STARTS = ("nearest", "babbling_start")
+REFINE_STARTS = ("inverse", "memory")
 CARTESIAN_POINTS = ("end_effector", "calibrated", "hand_centre")
 
 
@@ -28,6 +29,14 @@ class ImitateConfig:
     # previous_only case): the command whose predicted v_t is the target; 0 = the paper's loop
     # (the inverse's command as it comes). docs/imitation.md "The piano"
     refine: int = 0
+    # the refinement's posture prior (px^2 per deg^2; 0: none): the command is also asked to end the
+    # sample near the babbled posture that saw the hand nearest the target (PostureMemory, from the
+    # training frames), which keeps the arm where the model was trained; refine_start: the
+    # Gauss-Newton start, the model's inverse command or that posture's command
+    posture_prior: float = 0.0
+    posture_neighbours: int = 30  # babbled frames nearest the target in v, of which the nearest posture
+    refine_start: str = "inverse"
+    memory_reference: bool = True  # also run the model-free `memory` controller (that posture, no model) beside
     compare_commands: bool = True  # also run the model with the other commands on the babbling targets
     piano_start: str = "nearest"  # q of the training frame whose v is nearest the target's first v, or babbling_start
     # the Cartesian baseline's placed point: end_effector (iKin's palm frame r_hand_dh_frame, the
@@ -54,6 +63,14 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
             source)
     require(isinstance(cfg.refine, int) and 0 <= cfg.refine <= 20, f"{SECTION}.refine",
             "expected an integer in 0-20 (Gauss-Newton steps; 0: the model's inverse as it comes)", source)
+    require(isinstance(cfg.posture_prior, (int, float)) and cfg.posture_prior >= 0, f"{SECTION}.posture_prior",
+            "expected a number >= 0 (px^2 per deg^2; 0: no posture prior)", source)
+    require(isinstance(cfg.posture_neighbours, int) and cfg.posture_neighbours >= 1, f"{SECTION}.posture_neighbours",
+            "expected an integer >= 1 (babbled frames)", source)
+    require(cfg.refine_start in REFINE_STARTS, f"{SECTION}.refine_start", f"expected one of {list(REFINE_STARTS)}",
+            source)
+    require(cfg.refine >= 1 or (cfg.posture_prior == 0 and cfg.refine_start == "inverse"), f"{SECTION}.posture_prior",
+            "a posture prior or refine_start: memory acts in the refinement: set imitate.refine >= 1", source)
     require(cfg.piano_start in PIANO_STARTS, f"{SECTION}.piano_start", f"expected one of {list(PIANO_STARTS)}", source)
     require(cfg.cartesian_point in CARTESIAN_POINTS, f"{SECTION}.cartesian_point",
             f"expected one of {list(CARTESIAN_POINTS)}", source)

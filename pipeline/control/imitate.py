@@ -27,7 +27,8 @@ from pipeline.capture import config as babble_config
 from pipeline.control import scoring, targets as T
 from pipeline.control.cartesian import POINTS, CartesianController, Kinematics, calibrate
 from pipeline.control.config import COMMANDS, ImitateConfig, from_params
-from pipeline.control.loop import ModelController, check_case, forward_case, run_target
+from pipeline.control.loop import (MemoryController, ModelController, PostureMemory, check_case, forward_case,
+                                   run_target)
 from pipeline.control.plant import Plant
 from pipeline.capture.record import scene_config
 from pipeline.dataset import frames as frames_table
@@ -186,14 +187,19 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
              np.round(kin.locals["hand_centre"], 4))
     prm = P.load(args.params, check_model_params)
     fwd, note = forward_case(prm, cfg.refine), int((prm.raw.get("dataset") or {}).get("highest_note", 76))
-    model = lambda command: ModelController(inp.net, inp.norm, s.case.mask, command, plant.controls,  # noqa: E731
-                                            cfg.command_gain, cfg.refine, fwd, lambda: plant.senses(note))
     period = 1.0 / s.babble.sample_rate
+    memory = PostureMemory(inp.pool[frames_table.columns("q")].to_numpy(float), inp.pool[T.V].to_numpy(float),
+                           cfg.posture_neighbours)
+    model = lambda command: ModelController(inp.net, inp.norm, s.case.mask, command, plant.controls,  # noqa: E731
+                                            cfg.command_gain, cfg.refine, fwd, lambda: plant.senses(note),
+                                            memory, cfg.posture_prior, cfg.refine_start, period)
     cart = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control)  # the paper's baseline: cfg.cartesian_point
     refs = [CartesianController(kin, plant.eyes, cfg, period, plant.dt_control, point=pt, name=f"cartesian_{pt}")
             for pt in POINTS if pt != cfg.cartesian_point]  # beside it
     controllers = [("model", lambda: model(cfg.command)), ("cartesian", lambda: cart),
                    *[(r.name, (lambda r=r: r)) for r in refs]]
+    if cfg.memory_reference:
+        controllers.append(("memory", lambda: MemoryController(memory, period)))
     return Rig(plant, kin, calib, cart, refs, controllers, model)
 
 
@@ -393,7 +399,7 @@ def run(args) -> int:
         keys.append(key)
     kinds = ["babbling"] + (["piano_human"] if inp.piano is not None else [])
     tasks = [(vars(args), str(p), k, kind) for p, k in zip(paths, keys) for kind in kinds]
-    n_controllers = 1 + len(POINTS)
+    n_controllers = 1 + len(POINTS) + int(s.cfg.memory_reference)  # the model, the Cartesian points, the memory reference
     others = len(COMMANDS) - 1 if cfg.compare_commands else 0
     total = len(paths) * sum(steps_of(inp, kind, n_controllers, others) for kind in kinds)
     jobs = max(1, min(cfg.jobs, len(tasks)))

@@ -55,6 +55,51 @@ def check_case(present, source: str = "params.yaml") -> None:
         raise ParamError("cases.imitation.present", "must hold v_t: the target enters there", source)
 
 
+class PostureMemory:
+    """The babbling remembered by what the eyes saw: the training frames' encoder q (deg) and
+    tracked v (px). ``recall(q, v)``: of the ``neighbours`` frames whose v is nearest v, the
+    posture nearest q (q in units of Q_SCALE, v in units of V_SCALE): the babbled posture that
+    saw the hand there, on the branch of the arm's redundancy the robot is on. (The arm's four
+    joints place one hand point seen by two eyes: one joint direction changes q and not v.)"""
+
+    Q_SCALE = 10.0  # deg
+    V_SCALE = 4.0  # px
+
+    def __init__(self, q_deg, v_px, neighbours: int = 30):
+        from scipy.spatial import cKDTree
+
+        q, v = np.asarray(q_deg, float), np.asarray(v_px, float)
+        ok = np.isfinite(q).all(1) & np.isfinite(v).all(1)
+        if q.shape[1:] != (len(layout.JOINTS),) or v.shape[1:] != (4,) or not ok.any():
+            raise ValueError(f"a posture memory needs N x {len(layout.JOINTS)} joints and N x 4 tracked px, "
+                             f"got {q.shape} and {v.shape} with {int(ok.sum())} complete rows")
+        self.q, self.v = q[ok], v[ok]
+        self.k = max(1, min(int(neighbours), len(self.q)))
+        self.tree = cKDTree(self.v)
+
+    def recall(self, q_now, v_target) -> np.ndarray:
+        d, i = self.tree.query(np.asarray(v_target, float), k=self.k)
+        d, i = np.atleast_1d(d), np.atleast_1d(i)
+        cand = self.q[i]
+        cost = np.sum(((cand - np.asarray(q_now, float)) / self.Q_SCALE) ** 2, axis=1) + (d / self.V_SCALE) ** 2
+        return cand[int(np.argmin(cost))]
+
+
+class MemoryController:
+    """A model-free reference: the arm sent in one sample to the babbled posture that saw the
+    hand nearest the target (PostureMemory.recall), u = (q_mem - q) / T. What the babbling
+    alone, remembered, does as a controller, beside the model."""
+
+    name = "memory"
+
+    def __init__(self, memory: PostureMemory, period: float):
+        self.memory, self.period = memory, float(period)
+
+    def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):
+        u = (self.memory.recall(obs.q, v_target) - obs.q) / self.period
+        return (lambda c, q: u), None, {"u_prev": u}
+
+
 class ModelController:
     """The model's command for the sample: its inverse (the imitation case), optionally refined
     by its own forward model (``refine`` > 0 Gauss-Newton steps, ``forward_mask`` the
@@ -67,7 +112,8 @@ class ModelController:
     REFINE_DAMPING = 1.0  # px^2 per (deg/s)^2: Levenberg-Marquardt damping of a refinement step
 
     def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0,
-                 refine: int = 0, forward_mask=None, senses=None):
+                 refine: int = 0, forward_mask=None, senses=None, memory: PostureMemory | None = None,
+                 prior: float = 0.0, start: str = "inverse", period: float = 0.25):
         self.net = net  # NumpyModel (frozen): N x 28 rows -> (mean, log_var)
         self.norm = norm
         self.mask = np.asarray(mask, bool)
@@ -79,6 +125,14 @@ class ModelController:
             raise ValueError("refining the command needs the forward case's mask and the plant's senses")
         self.forward_mask = None if forward_mask is None else np.asarray(forward_mask, bool)
         self.senses = senses
+        # the refinement's posture prior: prior (px^2 per deg^2) x |q + T u - memory.recall(q, target)|^2
+        # beside the forward model's |v_t - target|^2; start: the Gauss-Newton start, the model's
+        # inverse command or the remembered posture's (docs/imitation.md "The piano")
+        if (prior > 0 or start == "memory") and memory is None:
+            raise ValueError("a posture prior or a memory start needs the posture memory")
+        self.memory, self.prior, self.start, self.period = memory, float(prior), start, float(period)
+        sl = layout.BLOCKS["u_prev"].slice
+        self.u_range = (None, None) if norm is None else (np.asarray(norm.lo, float)[sl], np.asarray(norm.hi, float)[sl])
         self.last_input: np.ndarray | None = None
 
     def input_row(self, q_prev, v_prev, v_target) -> np.ndarray:
@@ -117,13 +171,27 @@ class ModelController:
 
     def refined(self, q_prev, v_prev, v_target, u: np.ndarray) -> np.ndarray:
         """``refine`` damped Gauss-Newton steps on u that bring the forward model's v_t onto
-        the target (the Jacobian by finite differences of the model itself)."""
+        the target (the Jacobian by finite differences of the model itself), under the posture
+        prior when there is one, each step's command kept inside the babbled command range."""
         u = np.asarray(u, float).copy()
         eye = np.eye(len(u))
+        q_mem = None
+        if self.memory is not None and (self.prior > 0 or self.start == "memory"):
+            q_mem = self.memory.recall(q_prev, v_target)
+            if self.start == "memory":
+                u = (q_mem - q_prev) / self.period
+        w, T = self.prior if q_mem is not None else 0.0, self.period
         for _ in range(self.refine):
             pred = self.forward(q_prev, v_prev, np.vstack([u, u + self.REFINE_STEP * eye]))
             jac = (pred[1:] - pred[0]).T / self.REFINE_STEP  # 4 px x 4 joints
-            u = u + np.linalg.solve(jac.T @ jac + self.REFINE_DAMPING * eye, jac.T @ (v_target - pred[0]))
+            a = jac.T @ jac + (self.REFINE_DAMPING + w * T * T) * eye
+            b = jac.T @ (v_target - pred[0])
+            if w:
+                b = b + w * T * (q_mem - (q_prev + T * u))
+            u = u + np.linalg.solve(a, b)
+            # the model knows commands only inside the babbled range (normalisation.json's u_prev
+            # channels): a step beyond it is where its forward case is guesswork, so it is cut there
+            u = np.clip(u, self.u_range[0], self.u_range[1])
         return u
 
     def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):

@@ -52,7 +52,8 @@ SCALE = {"q": ["range.q"], "v": ["range.v"], "p": ["share.touch"], "s": ["share.
 BASELINE_NAMES = {"hold": "hold still", "constant_velocity": "constant velocity",
                   "damped_cv": "damped constant velocity (no model)",
                   "cartesian_calibrated": "calibrated Cartesian controller",
-                  "cartesian": "Cartesian controller", "cartesian_hand_centre": "hand-centre oracle"}
+                  "cartesian": "Cartesian controller", "cartesian_hand_centre": "hand-centre oracle",
+                  "memory": "babbled-posture memory (no model)"}
 
 
 def add_arguments(parser) -> None:

@@ -66,7 +66,7 @@ def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
     m = json.loads((d / "out" / "imitation.json").read_text())
     assert m["seed"] == 0 and m["params"]["segment_steps"] == 5 and m["paper"]["babbling"]["model"] == 0.48
     for target in ("babbling", "piano_human"):
-        for controller in ("model", "cartesian", "cartesian_calibrated", "cartesian_hand_centre"):
+        for controller in ("model", "cartesian", "cartesian_calibrated", "cartesian_hand_centre", "memory"):
             s = m["targets"][target][controller]
             assert {"mse_percent", "px_mean", "px_rmse", "steps", "skipped", "vs_tracked", "vs_ground_truth"} <= set(s)
             assert s["vs_tracked"]["px_mean"] == s["px_mean"]
@@ -80,7 +80,7 @@ def test_the_stage_writes_its_metrics_trajectories_and_notes(inputs):
     cols = ["target", "controller", "step", "time", *[f"target.{c}" for c in T.V], *T.V, *T.V_TRUE,
             *[f"q.{j}" for j in layout.JOINTS], *[f"u.{j}" for j in layout.JOINTS], "status"]
     assert list(traj.columns) == ["seed", *cols] and set(traj["seed"]) == {"0"}
-    assert set(traj["controller"]) == {"model", "cartesian", "cartesian_calibrated", "cartesian_hand_centre"}
+    assert set(traj["controller"]) == {"model", "cartesian", "cartesian_calibrated", "cartesian_hand_centre", "memory"}
     assert m["cartesian"]["cartesian"] == "end_effector" and m["cartesian"]["cartesian_hand_centre"] == "hand_centre"
     assert m["cartesian"]["cartesian_calibrated"] == "calibrated" and m["cartesian"]["calibration"]["frames"] > 10
     assert len(m["cartesian"]["calibrated_offset_m"]) == 3

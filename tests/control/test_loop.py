@@ -322,3 +322,68 @@ def test_a_bad_refine_is_a_param_error_naming_it(value):
     with pytest.raises(ParamError, match="imitate.refine"):
         from_params({"imitate": {"refine": value}})
     assert from_params({"imitate": {"refine": 3}}).refine == 3 and from_params({}).refine == 0
+
+
+def test_the_posture_memory_recalls_the_babbled_posture_on_the_robots_branch():
+    """Of the frames nearest the target in v, the posture nearest the robot's: two babbled
+    postures that saw the same v (the arm's redundancy) are told apart by q; a nearer v wins
+    over a farther one at the same q; incomplete rows are left out; bad shapes are named."""
+    from pipeline.control.loop import PostureMemory
+    q = np.array([[-30.0, 30, 0, 50], [-40.0, 40, 5, 45], [-30.0, 30, 0, 50], [np.nan, 0, 0, 0]])
+    v = np.array([[100.0, 100, 90, 100], [100.0, 100, 90, 100], [140.0, 120, 130, 120], [100.0, 100, 90, 100]])
+    mem = PostureMemory(q, v, neighbours=2)
+    assert len(mem.q) == 3
+    assert np.array_equal(mem.recall([-31.0, 31, 0, 50], [100, 100, 90, 100]), q[0])
+    assert np.array_equal(mem.recall([-41.0, 39, 5, 45], [100, 100, 90, 100]), q[1])
+    assert np.array_equal(PostureMemory(q, v, 1).recall([-30.0, 30, 0, 50], [139, 120, 130, 120]), q[2])
+    with pytest.raises(ValueError, match="N x 4 tracked px"):
+        PostureMemory(q, v[:, :2])
+
+
+def test_the_posture_prior_pulls_the_refined_command_towards_the_remembered_posture(plant, small_model):
+    """imitate.posture_prior: with the same forward model and target, the refined command ends
+    the sample nearer the remembered posture the larger the prior, and refine_start memory
+    starts the refinement from that posture's command; a refined command stays inside the
+    babbled command range (normalisation's u_prev), at its edge for a target no babbled
+    command reaches; the memory reference sends the arm to the posture in one sample. A prior
+    without a memory is an error."""
+    from pipeline.control.loop import MemoryController, PostureMemory
+    _, net, norm, _ = small_model
+    mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
+    obs = plant.place(START)
+    target = obs.v + np.array([6.0, -6.0, 6.0, -6.0])
+    q_mem = START + np.array([1.0, -1.0, 1.0, 1.5])  # 4-6 deg/s for a sample: inside the babbled command range
+    mem = PostureMemory(q_mem[None], target[None])
+    period = plant.controls * plant.dt_control
+    far = []
+    for prior in (0.0, 5.0, 500.0):
+        ctrl = ModelController(net, norm, mask, "u_prev", plant.controls, refine=3, forward_mask=layout.mask_of(FORWARD),
+                               senses=lambda: plant.senses(76), memory=mem, prior=prior, period=period)
+        _, _, u = ctrl.plan(obs, target, obs.v)
+        far.append(float(np.linalg.norm(obs.q + period * u["u_prev"] - q_mem)))
+    assert far[0] > far[1] > far[2] and far[2] < 0.2 * far[0], far
+    ctrl = ModelController(net, norm, mask, "u_prev", plant.controls, refine=1, forward_mask=layout.mask_of(FORWARD),
+                           senses=lambda: plant.senses(76), memory=mem, start="memory", period=period)
+    ctrl.REFINE_DAMPING = 1e9  # a refinement step that cannot move: the command is the start's
+    _, _, u = ctrl.plan(obs, target, obs.v)
+    assert np.allclose(u["u_prev"], (q_mem - obs.q) / period, atol=1e-3)
+    far_target = obs.v + np.array([80.0, -80.0, 80.0, -80.0])  # asks more than any babbled command
+    ctrl = ModelController(net, norm, mask, "u_prev", plant.controls, refine=3, forward_mask=layout.mask_of(FORWARD),
+                           senses=lambda: plant.senses(76))
+    _, _, u = ctrl.plan(obs, far_target, obs.v)
+    lo, hi = ctrl.u_range
+    assert np.all(u["u_prev"] >= lo - 1e-9) and np.all(u["u_prev"] <= hi + 1e-9) and np.any(np.isclose(u["u_prev"], lo) | np.isclose(u["u_prev"], hi))
+    sent, _, info = MemoryController(mem, period).plan(obs, target, obs.v)
+    assert np.allclose(sent(0, obs.q), (q_mem - obs.q) / period)
+    with pytest.raises(ValueError, match="posture memory"):
+        ModelController(net, norm, mask, "u_prev", plant.controls, refine=3, forward_mask=layout.mask_of(FORWARD),
+                        senses=lambda: plant.senses(76), prior=1.0)
+
+
+@pytest.mark.parametrize("bad, key", [({"posture_prior": -1}, "posture_prior"), ({"posture_prior": 2.0}, "posture_prior"),
+                                      ({"refine": 3, "refine_start": "oracle"}, "refine_start"),
+                                      ({"refine": 3, "posture_neighbours": 0}, "posture_neighbours")])
+def test_a_bad_posture_prior_is_a_param_error_naming_it(bad, key):
+    from pipeline.control.config import from_params
+    with pytest.raises(ParamError, match=f"imitate.{key}"):
+        from_params({"imitate": bad})
