@@ -45,6 +45,7 @@ CELLS = [f"reconstruction_{tag}.{m}" for tag in ("complete", "partial") for m in
 CLOSED_LOOP = (("babbling", "model", "babbling", "model"), ("babbling", "cartesian", "babbling", "cartesian"),
                ("piano_human", "model", "piano", "model"))  # imitation.json's (target, controller) -> key
 RECALL = "keys_recall_share_higher_better"
+PRECISION = "keys_precision_share_higher_better"  # of the notes played, the share demonstrated (null: none played)
 DIGITS = 4
 
 
@@ -151,6 +152,8 @@ def imitation(doc: dict, src) -> tuple[dict, dict]:
         if notes is not None:
             out[key][RECALL] = _r(notes.get("recall"))
             ranges[key][RECALL] = _spread_at(doc, f"targets/{target}/{controller}/notes/recall")
+            out[key][PRECISION] = _r(notes.get("precision"))
+            ranges[key][PRECISION] = _spread_at(doc, f"targets/{target}/{controller}/notes/precision")
     return {"closed_loop": out}, {"closed_loop": ranges}
 
 
