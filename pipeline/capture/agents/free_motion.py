@@ -119,7 +119,7 @@ class FreeMotionAgent(Agent):
     name = "free_motion"
     stream = 1
     config = FreeMotionConfig
-    label = "Free motion (the paper: Imperial-PRL-KSC)"
+    label = "Free motion (a gloved hand in the air; the paper's row used the Imperial-PRL KSC dataset, not this)"
     urdf = GLOVE_URDF
 
     def validate(self, f: FreeMotionConfig, k: str, source: str) -> None:
