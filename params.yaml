@@ -33,11 +33,16 @@ babble:
   eye_version: 15.0      # deg to the robot's right
   near_plane: 0.05       # m, past the head shell
   far_plane: 3.0         # m
-  keyboard_position:                       # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md)
+  keyboard_position:                       # m, world, centre of the key tops: the real robot's touch and sound shares (docs/simulation.md); 12 mm lower with the fingertip
   - -0.33
   - 0.32
-  - 0.027
+  - 0.015
   touch_threshold: 0.01  # on the mean of the 60 taxel activations
+  fingertip:             # m, the hand link's frame: [x, y, z, radius] of a contact sphere in the hand's rigid collision shape, 14 mm under where its mesh met the keys (docs/simulation.md "The fingertip"); null: the mesh alone
+  - -0.082
+  - -0.002
+  - -0.022
+  - 0.006
   image_format: png      # png or jpeg
   jpeg_quality: 90
   parallel_render: true  # each eye in a worker process of its own (the same bytes); false: one process
@@ -226,7 +231,11 @@ imitate:
   segment_steps: 50       # control steps per segment, at babble.sample_rate
   command: u_prev         # the model's command sent: u_prev | u_t | ramp (docs/imitation.md: measured)
   command_gain: 1.0       # the model's command x this before it is sent; 1.0 = the paper's loop (a diagnosis knob, docs/imitation.md)
-  refine: 0               # Gauss-Newton steps refining the model's command with its own forward model (cases.previous_only); 0 = the paper's loop; 3: piano 1.24 -> 0.94 %, babbling 0.226 -> 0.275 % (docs/imitation.md "The piano")
+  refine: 3               # Gauss-Newton steps refining the model's command with its own forward model (cases.previous_only); 0 = the paper's loop (docs/imitation.md "The piano")
+  posture_prior: 5.0      # px^2 per deg^2: ... and asking it to end the sample near the babbled posture that saw the hand nearest the target (the training frames); 0 = none. Measured: babbling 0.54 -> 0.12 %, piano 1.2 -> 0.12 % (3 seeds)
+  posture_neighbours: 30  # babbled frames nearest the target in v, of which the posture nearest the robot's
+  refine_start: inverse   # the refinement starts from the model's inverse command (inverse) or the remembered posture's (memory)
+  memory_reference: true  # also run `memory`, the model-free reference: the arm sent to that remembered posture, no model
   compare_commands: false # true: also run the model with the other two commands on the babbling targets
   piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
   cartesian_point: end_effector  # the baseline's placed point: end_effector (iKin's palm frame, the paper's) | hand_centre (an oracle); the other runs beside as a reference
