@@ -10,6 +10,7 @@ SECTION = "imitate"
 COMMANDS = ("u_prev", "u_t", "ramp")
 PIANO_STARTS = ("nearest", "babbling_start")
 REFINE_STARTS = ("inverse", "memory")
+REFINE_BOUNDS = ("babbled", "speed")
 CARTESIAN_POINTS = ("end_effector", "calibrated", "hand_centre")
 
 
@@ -36,6 +37,12 @@ class ImitateConfig:
     posture_prior: float = 0.0
     posture_neighbours: int = 30  # babbled frames nearest the target in v, of which the nearest posture
     refine_start: str = "inverse"
+    # the heard notes: in a step where the demonstration strikes a note, the memory recalls only
+    # babbled postures that held that note down (touch on, the note sounding): the robot plays
+    # what it sees *and hears*; false: vision only (docs/imitation.md "The heard notes")
+    hear_notes: bool = False
+    refine_bound: str = "babbled"  # each refined command cut to the babbled command range (babbled) or the arm's speed limit (speed)
+    press_prior: float | None = None  # the posture prior's weight in a step that hears a note (px^2 per deg^2); null: posture_prior
     memory_reference: bool = True  # also run the model-free `memory` controller (that posture, no model) beside
     compare_commands: bool = True  # also run the model with the other commands on the babbling targets
     piano_start: str = "nearest"  # q of the training frame whose v is nearest the target's first v, or babbling_start
@@ -71,6 +78,14 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
             source)
     require(cfg.refine >= 1 or (cfg.posture_prior == 0 and cfg.refine_start == "inverse"), f"{SECTION}.posture_prior",
             "a posture prior or refine_start: memory acts in the refinement: set imitate.refine >= 1", source)
+    require(isinstance(cfg.hear_notes, bool), f"{SECTION}.hear_notes", "expected true or false", source)
+    require(not cfg.hear_notes or cfg.posture_prior > 0 or cfg.refine_start == "memory", f"{SECTION}.hear_notes",
+            "the heard notes act through the posture memory: set imitate.posture_prior > 0 (or refine_start: memory)",
+            source)
+    require(cfg.refine_bound in REFINE_BOUNDS, f"{SECTION}.refine_bound", f"expected one of {list(REFINE_BOUNDS)}",
+            source)
+    require(cfg.press_prior is None or (isinstance(cfg.press_prior, (int, float)) and cfg.press_prior >= 0),
+            f"{SECTION}.press_prior", "expected a number >= 0 (px^2 per deg^2) or null (posture_prior's)", source)
     require(cfg.piano_start in PIANO_STARTS, f"{SECTION}.piano_start", f"expected one of {list(PIANO_STARTS)}", source)
     require(cfg.cartesian_point in CARTESIAN_POINTS, f"{SECTION}.cartesian_point",
             f"expected one of {list(CARTESIAN_POINTS)}", source)

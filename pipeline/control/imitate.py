@@ -189,10 +189,18 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
     fwd, note = forward_case(prm, cfg.refine), int((prm.raw.get("dataset") or {}).get("highest_note", 76))
     period = 1.0 / s.babble.sample_rate
     memory = PostureMemory(inp.pool[frames_table.columns("q")].to_numpy(float), inp.pool[T.V].to_numpy(float),
-                           cfg.posture_neighbours)
+                           cfg.posture_neighbours, held_notes(inp.pool) if cfg.hear_notes else None)
+    if cfg.hear_notes and inp.piano is not None:
+        never = sorted(set(inp.piano.notes) - set(memory.notes))
+        if never:
+            plant.close()
+            raise DataError(args.others, f"the demonstration strikes MIDI note(s) {never}, which the babbling's training "
+                            f"frames ({args.frames}) never held down (held: {memory.notes}); imitate.hear_notes needs "
+                            "a babbled press of every demonstrated note, or set it false", column="notes")
     model = lambda command: ModelController(inp.net, inp.norm, s.case.mask, command, plant.controls,  # noqa: E731
                                             cfg.command_gain, cfg.refine, fwd, lambda: plant.senses(note),
-                                            memory, cfg.posture_prior, cfg.refine_start, period)
+                                            memory, cfg.posture_prior, cfg.refine_start, period,
+                                            cfg.press_prior, plant.speed_limit if cfg.refine_bound == "speed" else None)
     cart = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control)  # the paper's baseline: cfg.cartesian_point
     refs = [CartesianController(kin, plant.eyes, cfg, period, plant.dt_control, point=pt, name=f"cartesian_{pt}")
             for pt in POINTS if pt != cfg.cartesian_point]  # beside it
@@ -201,6 +209,14 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
     if cfg.memory_reference:
         controllers.append(("memory", lambda: MemoryController(memory, period)))
     return Rig(plant, kin, calib, cart, refs, controllers, model)
+
+
+def held_notes(frames) -> np.ndarray:
+    """Per frame: the MIDI note the robot's own hand held down (touch on and that note
+    sounding), -1 otherwise."""
+    touch = frames[frames_table.columns("p")].to_numpy(float).max(axis=1) > 0.5
+    sound = frames[frames_table.columns("s")].to_numpy(float)[:, 0]
+    return np.where(touch & (sound >= 0), sound, -1).astype(np.int64)
 
 
 def run_all(r: Rig, inp: Inputs, cfg: ImitateConfig, others: list[str], kinds=("babbling", "piano_human"),

@@ -60,12 +60,17 @@ class PostureMemory:
     tracked v (px). ``recall(q, v)``: of the ``neighbours`` frames whose v is nearest v, the
     posture nearest q (q in units of Q_SCALE, v in units of V_SCALE): the babbled posture that
     saw the hand there, on the branch of the arm's redundancy the robot is on. (The arm's four
-    joints place one hand point seen by two eyes: one joint direction changes q and not v.)"""
+    joints place one hand point seen by two eyes: one joint direction changes q and not v.)
+
+    With ``pressed`` (per frame, the MIDI note the robot's own hand held down: touch on and the
+    note sounding, -1 otherwise), ``recall(q, v, note)`` searches only the frames that held that
+    note: the babbled posture that saw the hand near the target *and* heard what the robot
+    hears now. A note the babbling never pressed is a KeyError naming it (``notes`` lists them)."""
 
     Q_SCALE = 10.0  # deg
     V_SCALE = 4.0  # px
 
-    def __init__(self, q_deg, v_px, neighbours: int = 30):
+    def __init__(self, q_deg, v_px, neighbours: int = 30, pressed=None):
         from scipy.spatial import cKDTree
 
         q, v = np.asarray(q_deg, float), np.asarray(v_px, float)
@@ -73,14 +78,31 @@ class PostureMemory:
         if q.shape[1:] != (len(layout.JOINTS),) or v.shape[1:] != (4,) or not ok.any():
             raise ValueError(f"a posture memory needs N x {len(layout.JOINTS)} joints and N x 4 tracked px, "
                              f"got {q.shape} and {v.shape} with {int(ok.sum())} complete rows")
+        if pressed is not None and np.shape(pressed) != (len(q),):
+            raise ValueError(f"a posture memory's pressed notes need one per frame: {np.shape(pressed)} for {len(q)} frames")
         self.q, self.v = q[ok], v[ok]
         self.k = max(1, min(int(neighbours), len(self.q)))
         self.tree = cKDTree(self.v)
+        self.by_note: dict[int, tuple] = {}  # note -> (its frames' q, their tree, k)
+        if pressed is not None:
+            held = np.asarray(pressed, np.int64)[ok]
+            for n in sorted(set(held[held >= 0].tolist())):
+                sel = held == n
+                self.by_note[int(n)] = (self.q[sel], cKDTree(self.v[sel]), max(1, min(self.k, int(sel.sum()))))
 
-    def recall(self, q_now, v_target) -> np.ndarray:
-        d, i = self.tree.query(np.asarray(v_target, float), k=self.k)
+    @property
+    def notes(self) -> list[int]:
+        return list(self.by_note)
+
+    def recall(self, q_now, v_target, note: int = -1) -> np.ndarray:
+        qs, tree, k = self.q, self.tree, self.k
+        if note >= 0:
+            if note not in self.by_note:
+                raise KeyError(f"MIDI note {note}: the babbling never held it down (held: {self.notes})")
+            qs, tree, k = self.by_note[note]
+        d, i = tree.query(np.asarray(v_target, float), k=k)
         d, i = np.atleast_1d(d), np.atleast_1d(i)
-        cand = self.q[i]
+        cand = qs[i]
         cost = np.sum(((cand - np.asarray(q_now, float)) / self.Q_SCALE) ** 2, axis=1) + (d / self.V_SCALE) ** 2
         return cand[int(np.argmin(cost))]
 
@@ -94,9 +116,15 @@ class MemoryController:
 
     def __init__(self, memory: PostureMemory, period: float):
         self.memory, self.period = memory, float(period)
+        self.heard = -1
+
+    def hear(self, note: int) -> None:
+        """The note the robot hears struck in this step (-1: none): run_target, from the target;
+        ignored when the memory keeps no notes."""
+        self.heard = int(note) if self.memory.by_note else -1
 
     def plan(self, obs: Observation, v_target: np.ndarray, v_prev: np.ndarray):
-        u = (self.memory.recall(obs.q, v_target) - obs.q) / self.period
+        u = (self.memory.recall(obs.q, v_target, self.heard) - obs.q) / self.period
         return (lambda c, q: u), None, {"u_prev": u}
 
 
@@ -113,7 +141,8 @@ class ModelController:
 
     def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0,
                  refine: int = 0, forward_mask=None, senses=None, memory: PostureMemory | None = None,
-                 prior: float = 0.0, start: str = "inverse", period: float = 0.25):
+                 prior: float = 0.0, start: str = "inverse", period: float = 0.25, press_prior: float | None = None,
+                 bound: float | None = None):
         self.net = net  # NumpyModel (frozen): N x 28 rows -> (mean, log_var)
         self.norm = norm
         self.mask = np.asarray(mask, bool)
@@ -131,9 +160,24 @@ class ModelController:
         if (prior > 0 or start == "memory") and memory is None:
             raise ValueError("a posture prior or a memory start needs the posture memory")
         self.memory, self.prior, self.start, self.period = memory, float(prior), start, float(period)
+        self.press_prior = self.prior if press_prior is None else float(press_prior)  # its weight in a step that hears a note
         sl = layout.BLOCKS["u_prev"].slice
-        self.u_range = (None, None) if norm is None else (np.asarray(norm.lo, float)[sl], np.asarray(norm.hi, float)[sl])
+        # each refined command's box (deg/s): ``bound`` (the arm's speed limit, imitate.refine_bound: speed)
+        # or, when None, the babbled command range (normalisation.json's u_prev channels: babbled)
+        if bound is not None:
+            self.u_range = (np.full(len(layout.JOINTS), -float(bound)), np.full(len(layout.JOINTS), float(bound)))
+        elif norm is not None:
+            self.u_range = (np.asarray(norm.lo, float)[sl], np.asarray(norm.hi, float)[sl])
+        else:
+            self.u_range = (np.full(len(layout.JOINTS), -np.inf), np.full(len(layout.JOINTS), np.inf))
         self.last_input: np.ndarray | None = None
+        self.heard = -1
+
+    def hear(self, note: int) -> None:
+        """The note the robot hears struck in this step (-1: none): the posture prior then pulls
+        towards the babbled posture that held that note down (PostureMemory.recall); ignored
+        when the memory keeps no notes (imitate.hear_notes: false)."""
+        self.heard = int(note) if self.memory is not None and self.memory.by_note else -1
 
     def input_row(self, q_prev, v_prev, v_target) -> np.ndarray:
         phys = np.full(layout.DIM, np.nan)
@@ -177,10 +221,12 @@ class ModelController:
         eye = np.eye(len(u))
         q_mem = None
         if self.memory is not None and (self.prior > 0 or self.start == "memory"):
-            q_mem = self.memory.recall(q_prev, v_target)
+            q_mem = self.memory.recall(q_prev, v_target, self.heard)
             if self.start == "memory":
                 u = (q_mem - q_prev) / self.period
-        w, T = self.prior if q_mem is not None else 0.0, self.period
+        # press_prior in a step that hears a note, posture_prior elsewhere (docs/imitation.md "The heard notes")
+        w = 0.0 if q_mem is None else (self.press_prior if self.heard >= 0 else self.prior)
+        T = self.period
         for _ in range(self.refine):
             pred = self.forward(q_prev, v_prev, np.vstack([u, u + self.REFINE_STEP * eye]))
             jac = (pred[1:] - pred[0]).T / self.REFINE_STEP  # 4 px x 4 joints
@@ -189,8 +235,8 @@ class ModelController:
             if w:
                 b = b + w * T * (q_mem - (q_prev + T * u))
             u = u + np.linalg.solve(a, b)
-            # the model knows commands only inside the babbled range (normalisation.json's u_prev
-            # channels): a step beyond it is where its forward case is guesswork, so it is cut there
+            # each step is cut to the box: the babbled range (where the forward case was trained)
+            # or the arm's speed limit (what the plant executes; docs/imitation.md "The heard notes")
             u = np.clip(u, self.u_range[0], self.u_range[1])
         return u
 
@@ -251,6 +297,8 @@ def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None,
     in_a_row = 0
     for k in range(1, len(target.v)):
         vt = target.v[k]
+        if hasattr(controller, "hear"):
+            controller.hear(-1 if target.heard is None else int(target.heard[k]))
         reason = check_target(vt, cfg, reach)
         if reason is None:
             profile, reason, _ = controller.plan(obs, vt, seen)

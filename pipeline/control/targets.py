@@ -40,6 +40,7 @@ class Target:
     start_q: np.ndarray  # deg, JOINTS order
     start: str  # how the start pose was chosen
     notes: list | None = None  # demonstrated note-ons (MIDI notes, in order)
+    heard: np.ndarray | None = None  # per step (as v): the MIDI note struck in (time[k-1], time[k]], -1: none
 
 
 def runs(samples) -> list[tuple[int, int]]:
@@ -104,7 +105,8 @@ def observed(path, name: str, frames, train_mask, sample_rate: float, start: str
     if not isinstance(raw_notes, list):
         raise DataError(path, "metadata 'notes' (the demonstrated note-ons) is missing", column="notes")
     try:
-        notes = [int(n["note"]) for n in sorted(raw_notes, key=lambda n: float(n["time"]))]
+        ons = sorted(((float(n["time"]), int(n["note"])) for n in raw_notes))
+        notes = [n for _, n in ons]
     except (KeyError, TypeError, ValueError):
         raise DataError(path, "metadata 'notes': expected a list of {time, note, velocity}", column="notes") from None
     sample = df["sample"].to_numpy(np.int64)
@@ -128,4 +130,16 @@ def observed(path, name: str, frames, train_mask, sample_rate: float, start: str
     else:
         q0 = np.array([START_DEG[j] for j in JOINTS], float)
         how = "the babbling start pose"
-    return Target(name, "observed", sample, time_s, v, q0, how, notes)
+    return Target(name, "observed", sample, time_s, v, q0, how, notes, heard_steps(time_s, ons))
+
+
+def heard_steps(time_s, ons) -> np.ndarray:
+    """Per step k: the MIDI note whose note-on time falls in (time[k-1], time[k]] (the step in
+    which the robot, moving towards v_k, hears it struck), -1 where none does; of two in one
+    step, the later."""
+    heard = np.full(len(time_s), -1, np.int64)
+    k = np.searchsorted(np.asarray(time_s, float), [t for t, _ in ons], side="left")
+    for (t, n), i in zip(ons, k):
+        if 0 < i < len(heard):
+            heard[i] = n
+    return heard

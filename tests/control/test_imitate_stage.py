@@ -28,12 +28,18 @@ def inputs(tmp_path_factory, babbled, small_model):
     d = tmp_path_factory.mktemp("imitate")
     n = BABBLE_SAMPLES
     v = babbled["v"]
+    touch, sound = np.zeros(n), np.full(n, -1)
+    touch[10:15], sound[10:15] = 1, 64  # a babbled press of the note the demonstration strikes (imitate.hear_notes)
     frames = frames_table.to_frame({"sample": np.arange(n), "time": np.arange(n) / 4.0, "cycle": np.zeros(n),
                          "phase": np.zeros(n), "q": babbled["q"], "v": v, "v_true": v, "v_features": v,
                          "lost": ~np.isfinite(v[:, ::2]), "edge": np.zeros((n, 2), bool),
                          "in_view": np.ones((n, 2), bool), "hand_pixels": np.full((n, 2), 100),
-                         "p": np.zeros(n), "touch_mean": np.zeros(n), "s": np.full(n, -1), "u": babbled["u"]})
+                         "p": touch, "touch_mean": touch / 2, "s": sound, "u": babbled["u"]})
     tables.write_table(d / "frames.parquet", frames, {"fps": 4.0})
+    deaf = frames.copy()
+    deaf[frames_table.columns("p")] = 0
+    deaf[frames_table.columns("s")] = -1
+    tables.write_table(d / "frames_no_press.parquet", deaf, {"fps": 4.0})
     rows = np.zeros((len(TEST_PAIRS), layout.DIM))
     for sig in ("q", "v", "u"):
         rows[:, layout.BLOCKS[f"{sig}_t"].slice] = babbled[sig][TEST_PAIRS]
@@ -178,3 +184,18 @@ def test_a_signal_stops_the_repetitions_workers_and_leaves_nothing(inputs, tmp_p
     assert not any(_alive(p) for p in seen), "a worker outlived the stage"
     assert not out.exists() or not any(out.rglob("*")), "something was written"
     assert b"Traceback" not in err
+
+
+def test_a_demonstrated_note_the_babbling_never_pressed_is_an_error_naming_it(inputs, tmp_path, capsys):
+    """imitate.hear_notes: the demonstration strikes MIDI 64 and no babbled frame held a key
+    down: the stage stops before any run, naming the demonstration, the note and the frames."""
+    d = inputs
+    prm = yaml.safe_load((d / "params.yaml").read_text())
+    prm["imitate"].update(refine=3, posture_prior=5.0, hear_notes=True)
+    (tmp_path / "p.yaml").write_text(yaml.safe_dump(prm))
+    out = tmp_path / "out"
+    assert main(_args(d, **{"--params": tmp_path / "p.yaml", "--frames": d / "frames_no_press.parquet",
+                            "--metrics": out / "m.json", "--out-dir": out})) == 2
+    err = capsys.readouterr().err
+    assert "piano_human.parquet" in err and "64" in err and "frames_no_press.parquet" in err and "Traceback" not in err
+    assert not out.exists()

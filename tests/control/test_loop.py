@@ -12,7 +12,7 @@ import pytest
 from pipeline import layout
 from pipeline.capture.record import scene_config
 from pipeline.control.cartesian import CartesianController, Kinematics, end_effector_offset, reproject, triangulate
-from pipeline.control.loop import ModelController, check_case, run_target
+from pipeline.control.loop import ModelController, check_case, hold, run_target
 from pipeline.control.targets import Target
 from pipeline.errors import DataError, ParamError
 
@@ -387,3 +387,95 @@ def test_a_bad_posture_prior_is_a_param_error_naming_it(bad, key):
     from pipeline.control.config import from_params
     with pytest.raises(ParamError, match=f"imitate.{key}"):
         from_params({"imitate": bad})
+
+
+def test_a_heard_note_recalls_only_postures_that_held_it_down():
+    """PostureMemory with pressed notes: with no note heard, the nearest babbled posture;
+    hearing a note, the nearest of the postures that held that note down, even when another
+    frame saw the hand nearer the target; a note never pressed is a KeyError naming it; a
+    pressed list of the wrong length is named."""
+    from pipeline.control.loop import PostureMemory
+    q = np.array([[-30.0, 30, 0, 50], [-32.0, 28, 2, 52], [-35.0, 25, 0, 55]])
+    v = np.array([[100.0, 100, 90, 100], [101.0, 103, 91, 103], [110.0, 110, 100, 110]])
+    mem = PostureMemory(q, v, neighbours=5, pressed=[-1, 62, 60])
+    assert mem.notes == [60, 62]
+    target = [100.0, 100, 90, 100]
+    assert np.array_equal(mem.recall(q[0], target), q[0])
+    assert np.array_equal(mem.recall(q[0], target, 62), q[1])
+    assert np.array_equal(mem.recall(q[0], target, 60), q[2])
+    with pytest.raises(KeyError, match="MIDI note 64"):
+        mem.recall(q[0], target, 64)
+    with pytest.raises(ValueError, match="one per frame"):
+        PostureMemory(q, v, pressed=[-1, 62])
+
+
+def test_the_loop_tells_the_controller_the_note_heard_in_each_step(plant, imitate_cfg):
+    """run_target hands the target's heard notes to a controller that hears, step by step, and
+    heard_steps puts a note-on in the step whose interval (t[k-1], t[k]] holds it."""
+    from pipeline.control.targets import Target, heard_steps
+    heard = heard_steps(np.arange(6) * 0.25, [(0.0, 60), (0.3, 62), (0.45, 60), (1.2, 64), (9.0, 65)])
+    assert heard.tolist() == [-1, -1, 60, -1, -1, 64]  # of two in a step the later; 0.0 before the first step, 9.0 after the last
+    got = []
+
+    class Listener:
+        name = "listener"
+
+        def hear(self, note):
+            got.append(note)
+
+        def plan(self, obs, v_target, v_prev):
+            return hold, None, {}
+
+    obs = plant.place(START)
+    tgt = Target("t", "observed", np.arange(6), np.arange(6) * 0.25, np.repeat(obs.v[None], 6, 0), START, "test",
+                 [62, 64], heard)
+    run_target(plant, Listener(), tgt, imitate_cfg)
+    assert got == [-1, 60, -1, -1, 64]
+
+
+def test_hear_notes_needs_the_posture_memory():
+    from pipeline.control.config import from_params
+    with pytest.raises(ParamError, match="imitate.hear_notes"):
+        from_params({"imitate": {"hear_notes": True}})
+    with pytest.raises(ParamError, match="imitate.hear_notes"):
+        from_params({"imitate": {"refine": 3, "posture_prior": 5.0, "hear_notes": "yes"}})
+    assert from_params({"imitate": {"refine": 3, "posture_prior": 5.0, "hear_notes": True}}).hear_notes
+
+
+def test_a_heard_note_pulls_the_refined_command_to_the_posture_that_pressed_it(plant, small_model):
+    """ModelController.hear: in a step that hears a note, the posture prior (at press_prior's
+    weight) pulls towards the babbled posture that held that note down, not the one nearest the
+    target; the next step, hearing nothing, pulls back to the nearest. refine_bound: speed cuts
+    each refined command at the arm's speed limit instead of the babbled range."""
+    from pipeline.control.loop import PostureMemory
+    _, net, norm, _ = small_model
+    mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
+    obs = plant.place(START)
+    target = obs.v + np.array([4.0, -4.0, 4.0, -4.0])
+    q_near, q_press = START + np.array([1.0, -1.0, 1.0, 1.0]), START + np.array([-1.0, 1.5, -1.0, 2.0])
+    mem = PostureMemory(np.stack([q_near, q_press]), np.stack([target, target + 3.0]), neighbours=2, pressed=[-1, 62])
+    period = plant.controls * plant.dt_control
+    ctrl = ModelController(net, norm, mask, "u_prev", plant.controls, refine=3, forward_mask=layout.mask_of(FORWARD),
+                           senses=lambda: plant.senses(76), memory=mem, prior=5.0, period=period, press_prior=500.0,
+                           bound=plant.speed_limit)
+    assert np.allclose(ctrl.u_range[1], plant.speed_limit) and np.allclose(ctrl.u_range[0], -plant.speed_limit)
+    ends = {}
+    for note in (62, -1):
+        ctrl.hear(note)
+        _, _, u = ctrl.plan(obs, target, obs.v)
+        ends[note] = obs.q + period * u["u_prev"]
+    assert np.linalg.norm(ends[62] - q_press) < 0.3 * np.linalg.norm(ends[-1] - q_press)
+    assert np.linalg.norm(ends[-1] - q_near) < np.linalg.norm(ends[-1] - q_press)
+    deaf = ModelController(net, norm, mask, "u_prev", plant.controls, refine=3, forward_mask=layout.mask_of(FORWARD),
+                           senses=lambda: plant.senses(76), memory=PostureMemory(q_near[None], target[None]), prior=5.0,
+                           period=period)
+    deaf.hear(62)
+    assert deaf.heard == -1  # a memory without notes: the note is not heard
+
+
+@pytest.mark.parametrize("bad, key", [({"refine_bound": "joint"}, "refine_bound"), ({"press_prior": -1}, "press_prior"),
+                                      ({"press_prior": "high"}, "press_prior")])
+def test_a_bad_refine_bound_or_press_prior_is_a_param_error_naming_it(bad, key):
+    from pipeline.control.config import from_params
+    with pytest.raises(ParamError, match=f"imitate.{key}"):
+        from_params({"imitate": {"refine": 3, "posture_prior": 5.0, **bad}})
