@@ -295,7 +295,6 @@ stages:
       - babble.keyboard_position
       - babble.touch_threshold
       - babble.fingertip  # the hand's contact with the keys (the same scene as the babbling's)
-      - dataset.highest_note  # imitate.refine: the forward model's sound scale
     outs:
       - reports/metrics/imitation.json
       - reports/imitation

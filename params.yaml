@@ -235,6 +235,9 @@ imitate:
   posture_prior: 5.0      # px^2 per deg^2: ... and asking it to end the sample near the babbled posture that saw the hand nearest the target (the training frames); 0 = none. Measured: babbling 0.54 -> 0.12 %, piano 1.2 -> 0.12 % (3 seeds)
   posture_neighbours: 30  # babbled frames nearest the target in v, of which the posture nearest the robot's
   refine_start: inverse   # the refinement starts from the model's inverse command (inverse) or the remembered posture's (memory)
+  refine_bound: speed     # each refined command cut at the arm's speed limit (speed) or the babbled command range (babbled): the babbled range cut the presses (piano 0.104 -> 0.232 %, seed 0) and did not stop the one divergent validation window (docs/imitation.md "The heard notes")
+  hear_notes: true        # in a step where the demonstration strikes a note, the memory recalls only babbled postures that held that note down: 4 -> 11-12 of 12 notes (3 seeds)
+  press_prior: 200.0      # the posture prior's weight in such a step (px^2 per deg^2); 50 gave 11/11/11 notes, 200 11/12/12 (chosen on the piano: no other demonstration)
   memory_reference: true  # also run `memory`, the model-free reference: the arm sent to that remembered posture, no model
   compare_commands: false # true: also run the model with the other two commands on the babbling targets
   piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
