@@ -42,6 +42,7 @@ class ImitateConfig:
     # what it sees *and hears*; false: vision only (docs/imitation.md "The heard notes")
     hear_notes: bool = False
     refine_bound: str = "babbled"  # each refined command cut to the babbled command range (babbled) or the arm's speed limit (speed)
+    trust_std: float | None = None  # px: the forward case's term weighs (trust_std / its predicted std)^2 where that std is larger; null: always 1
     press_prior: float | None = None  # the posture prior's weight in a step that hears a note (px^2 per deg^2); null: posture_prior
     memory_reference: bool = True  # also run the model-free `memory` controller (that posture, no model) beside
     compare_commands: bool = True  # also run the model with the other commands on the babbling targets
@@ -84,6 +85,8 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
             source)
     require(cfg.refine_bound in REFINE_BOUNDS, f"{SECTION}.refine_bound", f"expected one of {list(REFINE_BOUNDS)}",
             source)
+    require(cfg.trust_std is None or (isinstance(cfg.trust_std, (int, float)) and cfg.trust_std > 0),
+            f"{SECTION}.trust_std", "expected a number > 0 (px) or null (no weighting)", source)
     require(cfg.press_prior is None or (isinstance(cfg.press_prior, (int, float)) and cfg.press_prior >= 0),
             f"{SECTION}.press_prior", "expected a number >= 0 (px^2 per deg^2) or null (posture_prior's)", source)
     require(cfg.piano_start in PIANO_STARTS, f"{SECTION}.piano_start", f"expected one of {list(PIANO_STARTS)}", source)

@@ -200,7 +200,7 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
     model = lambda command: ModelController(inp.net, inp.norm, s.case.mask, command, plant.controls,  # noqa: E731
                                             cfg.command_gain, cfg.refine, fwd, lambda: plant.senses(note),
                                             memory, cfg.posture_prior, cfg.refine_start, period,
-                                            cfg.press_prior, plant.speed_limit if cfg.refine_bound == "speed" else None)
+                                            cfg.press_prior, plant.speed_limit if cfg.refine_bound == "speed" else None, cfg.trust_std)
     cart = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control)  # the paper's baseline: cfg.cartesian_point
     refs = [CartesianController(kin, plant.eyes, cfg, period, plant.dt_control, point=pt, name=f"cartesian_{pt}")
             for pt in POINTS if pt != cfg.cartesian_point]  # beside it

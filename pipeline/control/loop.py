@@ -142,7 +142,7 @@ class ModelController:
     def __init__(self, net, norm, mask: np.ndarray, command: str, controls: int, gain: float = 1.0,
                  refine: int = 0, forward_mask=None, senses=None, memory: PostureMemory | None = None,
                  prior: float = 0.0, start: str = "inverse", period: float = 0.25, press_prior: float | None = None,
-                 bound: float | None = None):
+                 bound: float | None = None, trust_std: float | None = None):
         self.net = net  # NumpyModel (frozen): N x 28 rows -> (mean, log_var)
         self.norm = norm
         self.mask = np.asarray(mask, bool)
@@ -170,6 +170,7 @@ class ModelController:
             self.u_range = (np.asarray(norm.lo, float)[sl], np.asarray(norm.hi, float)[sl])
         else:
             self.u_range = (np.full(len(layout.JOINTS), -np.inf), np.full(len(layout.JOINTS), np.inf))
+        self.trust_std = None if trust_std is None else float(trust_std)
         self.last_input: np.ndarray | None = None
         self.heard = -1
 
@@ -198,8 +199,9 @@ class ModelController:
         out = self.norm.denormalise(mean[0])
         return {"u_prev": out[layout.BLOCKS["u_prev"].slice], "u_t": out[layout.BLOCKS["u_t"].slice]}
 
-    def forward(self, q_prev, v_prev, u_prev: np.ndarray) -> np.ndarray:
-        """The model's forward prediction of v_t (px) for each row of commands u_prev (N x 4)."""
+    def forward(self, q_prev, v_prev, u_prev: np.ndarray, with_std: bool = False):
+        """The model's forward prediction of v_t (px) for each row of commands u_prev (N x 4);
+        with ``with_std``, also its predicted std (px, N x 4)."""
         touch, sound = self.senses()
         u_prev = np.atleast_2d(np.asarray(u_prev, float))
         phys = np.full((len(u_prev), layout.DIM), np.nan)
@@ -210,8 +212,12 @@ class ModelController:
         phys[:, layout.BLOCKS["u_prev"].slice] = u_prev
         with np.errstate(invalid="ignore"):
             rows = np.stack([layout.apply_mask(self.norm.normalise(r), self.forward_mask) for r in phys])
-        mean, _ = self.net(rows.astype(np.float32))
-        return self.norm.denormalise(mean)[:, layout.BLOCKS["v_t"].slice]
+        mean, log_var = self.net(rows.astype(np.float32))
+        sl = layout.BLOCKS["v_t"].slice
+        v = self.norm.denormalise(mean)[:, sl]
+        if not with_std:
+            return v
+        return v, np.exp(0.5 * np.asarray(log_var, float)[:, sl]) * np.asarray(self.norm.half_range, float)[sl]
 
     def refined(self, q_prev, v_prev, v_target, u: np.ndarray) -> np.ndarray:
         """``refine`` damped Gauss-Newton steps on u that bring the forward model's v_t onto
@@ -228,10 +234,14 @@ class ModelController:
         w = 0.0 if q_mem is None else (self.press_prior if self.heard >= 0 else self.prior)
         T = self.period
         for _ in range(self.refine):
-            pred = self.forward(q_prev, v_prev, np.vstack([u, u + self.REFINE_STEP * eye]))
+            pred, std = self.forward(q_prev, v_prev, np.vstack([u, u + self.REFINE_STEP * eye]), with_std=True)
             jac = (pred[1:] - pred[0]).T / self.REFINE_STEP  # 4 px x 4 joints
-            a = jac.T @ jac + (self.REFINE_DAMPING + w * T * T) * eye
-            b = jac.T @ (v_target - pred[0])
+            # the forward case's own doubt: where its predicted std (px, mean of the 4 axes) is over
+            # trust_std, its term (and the damping of its step) weighs (trust_std / std)^2, and the
+            # posture prior leads
+            trust = 1.0 if self.trust_std is None else min(1.0, (self.trust_std / float(np.mean(std[0]))) ** 2)
+            a = trust * (jac.T @ jac + self.REFINE_DAMPING * eye) + w * T * T * eye
+            b = trust * (jac.T @ (v_target - pred[0]))
             if w:
                 b = b + w * T * (q_mem - (q_prev + T * u))
             u = u + np.linalg.solve(a, b)

@@ -479,3 +479,30 @@ def test_a_bad_refine_bound_or_press_prior_is_a_param_error_naming_it(bad, key):
     from pipeline.control.config import from_params
     with pytest.raises(ParamError, match=f"imitate.{key}"):
         from_params({"imitate": {"refine": 3, "posture_prior": 5.0, **bad}})
+
+
+def test_where_the_forward_case_doubts_itself_the_posture_prior_leads(plant, small_model):
+    """imitate.trust_std: the forward case's term (and its step's damping) weighs (trust_std /
+    its predicted std)^2 where that std is larger. A trust_std far under any predicted std
+    leaves the prior alone: the command is the remembered posture's; one far over it changes
+    nothing against no weighting."""
+    from pipeline.control.loop import PostureMemory
+    _, net, norm, _ = small_model
+    mask = layout.mask_of(["q_prev", "v_t", "v_prev"])
+    obs = plant.place(START)
+    target = obs.v + np.array([6.0, -6.0, 6.0, -6.0])
+    q_mem = START + np.array([1.0, -1.0, 1.0, 1.5])
+    mem = PostureMemory(q_mem[None], target[None])
+    period = plant.controls * plant.dt_control
+    make = lambda trust: ModelController(net, norm, mask, "u_prev", plant.controls, refine=3,  # noqa: E731
+                                         forward_mask=layout.mask_of(FORWARD), senses=lambda: plant.senses(76),
+                                         memory=mem, prior=5.0, period=period, bound=plant.speed_limit, trust_std=trust)
+    _, _, doubt = make(1e-9).plan(obs, target, obs.v)
+    assert np.allclose(doubt["u_prev"], (q_mem - obs.q) / period, atol=1e-3)
+    _, _, sure = make(1e9).plan(obs, target, obs.v)
+    _, _, plain = make(None).plan(obs, target, obs.v)
+    assert np.allclose(sure["u_prev"], plain["u_prev"]) and not np.allclose(plain["u_prev"], doubt["u_prev"], atol=1e-2)
+    from pipeline.control.config import from_params
+    for bad in (0, -1.0, "px"):
+        with pytest.raises(ParamError, match="imitate.trust_std"):
+            from_params({"imitate": {"refine": 3, "posture_prior": 5.0, "trust_std": bad}})
