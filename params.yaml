@@ -238,6 +238,7 @@ imitate:
   refine_bound: speed     # each refined command cut at the arm's speed limit (speed) or the babbled command range (babbled): the babbled range cut the presses (piano 0.104 -> 0.232 %, seed 0) and did not stop the one divergent validation window (docs/imitation.md "The heard notes")
   hear_notes: true        # in a step where the demonstration strikes a note, the memory recalls only babbled postures that held that note down: 4 -> 11-12 of 12 notes (3 seeds)
   press_prior: 200.0      # the posture prior's weight in such a step (px^2 per deg^2); 50 gave 11/11/11 notes, 200 11/12/12 (chosen on the piano: no other demonstration)
+  trust_std: 2.0          # px: where the forward case's predicted std of v_t is over this, its term weighs (2 / std)^2 and the posture prior leads; null: no weighting. Chosen on the validation split's babbling windows (seed 2: 1.089 -> 0.618 %; 1.5: 0.849; seeds 0 and 1 unchanged); piano 0.238 -> 0.129 % in seed 1
   memory_reference: true  # also run `memory`, the model-free reference: the arm sent to that remembered posture, no model
   compare_commands: false # true: also run the model with the other two commands on the babbling targets
   piano_start: nearest    # nearest: q of the training frame whose v is nearest the target's first v; or babbling_start
