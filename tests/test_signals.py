@@ -93,8 +93,11 @@ WORKERS = {"babble": 1, "track": 2, "train": 2}  # the render worker; the pool's
 def test_a_signal_stops_the_stage_and_its_workers_and_leaves_nothing(stage, sig, inputs, tmp_path):
     rng = np.random.default_rng([SEED, ["babble", "track", "train"].index(stage), int(sig)])
     out = tmp_path / "out"
+    # the stage starts with SIGINT at its default, as from a terminal: a runner that starts the
+    # suite in the background of a non-interactive shell hands it SIGINT ignored, which Python keeps
     parent = subprocess.Popen([sys.executable, "-m", "pipeline", *_argv(stage, inputs, "long", out)], cwd=ROOT,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     seen: set[int] = set()
     try:
         deadline = time.time() + 120
