@@ -197,10 +197,12 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
             raise DataError(args.others, f"the demonstration strikes MIDI note(s) {never}, which the babbling's training "
                             f"frames ({args.frames}) never held down (held: {memory.notes}); imitate.hear_notes needs "
                             "a babbled press of every demonstrated note, or set it false", column="notes")
+    refine = dict(gain=cfg.command_gain, refine=cfg.refine, forward_mask=fwd, senses=lambda: plant.senses(note),
+                  memory=memory, prior=cfg.posture_prior, start=cfg.refine_start, period=period,
+                  press_prior=cfg.press_prior, bound=plant.speed_limit if cfg.refine_bound == "speed" else None,
+                  trust_std=cfg.trust_std)
     model = lambda command: ModelController(inp.net, inp.norm, s.case.mask, command, plant.controls,  # noqa: E731
-                                            cfg.command_gain, cfg.refine, fwd, lambda: plant.senses(note),
-                                            memory, cfg.posture_prior, cfg.refine_start, period,
-                                            cfg.press_prior, plant.speed_limit if cfg.refine_bound == "speed" else None, cfg.trust_std)
+                                            **refine)
     cart = CartesianController(kin, plant.eyes, cfg, period, plant.dt_control)  # the paper's baseline: cfg.cartesian_point
     refs = [CartesianController(kin, plant.eyes, cfg, period, plant.dt_control, point=pt, name=f"cartesian_{pt}")
             for pt in POINTS if pt != cfg.cartesian_point]  # beside it
