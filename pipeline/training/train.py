@@ -83,12 +83,17 @@ def _open_live(stack: contextlib.ExitStack, prm, seed: int, live_dir: str):
 
 
 def _log_epoch(live, prm, epoch: int, logs: dict, model, heldout, masks) -> None:
+    """The epoch's losses (and every ``eval_every`` epochs the held-out scores) as dvclive's
+    step ``epoch``. The step is set, not advanced with ``next_step``: that call re-reads every
+    TSV the run has written to build a DVC Studio payload, even with Studio off, so it grew
+    with the epochs (8.7 ms an epoch at 300 epochs, about a tenth of a training's time); the
+    summary is written once, when the Live closes."""
+    live.step = epoch
     for k in ("loss", "recon", "kl", "kl_weight", "lr"):
         live.log_metric(f"train/{k}", logs[k])
     if (epoch + 1) % prm.train.eval_every == 0 or epoch + 1 == prm.train.epochs:
         for name, value in score_all(NumpyModel(model).mean, heldout, masks).items():
             live.log_metric(f"heldout/{name}", value)
-    live.next_step()
 
 
 def _count_epochs(n: int) -> None:

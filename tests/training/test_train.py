@@ -63,6 +63,8 @@ def test_the_study_stages_end_to_end_on_a_test_file(tmp_path):
     live = tmp_path / "live" / "test" / "seed_0"
     loss = (live / "plots" / "metrics" / "train" / "loss.tsv").read_text().strip().splitlines()
     assert len(loss) == 1 + 4
+    assert [row.split("\t")[0] for row in loss[1:]] == ["0", "1", "2", "3"]  # the step is the epoch
+    assert json.loads((live / "metrics.json").read_text())["train"]["loss"] == float(loss[-1].split("\t")[1])
     inverse = (live / "plots" / "metrics" / "heldout" / "inverse_model.tsv").read_text().strip().splitlines()
     assert len(inverse) == 1 + 2
     assert "seed: 0" in (live / "params.yaml").read_text()
