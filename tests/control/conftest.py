@@ -18,6 +18,7 @@ collected (tests/control/steering.py), beside the rest of the suite.
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -149,7 +150,11 @@ def pytest_collection_modifyitems(session, config, items):
 
 def pytest_collection_finish(session):
     """A session that will use steering_model starts building it now, in a process of its own
-    (tests/control/steering.py): it runs on the core the rest of the suite leaves idle."""
+    (tests/control/steering.py): it runs on the core the rest of the suite leaves idle. Not
+    under pytest-xdist (``.ci/run``'s ``-n``): every worker collects every test, so each would
+    start a build, and the workers already keep the cores busy; the fixture builds it there."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        return
     if any("steering_model" in getattr(item, "fixturenames", ()) for item in session.items):
         out = Path(tempfile.mkdtemp(prefix="steering-"))
         proc = subprocess.Popen([sys.executable, "-m", "tests.control.steering", str(out)], cwd=ROOT,
