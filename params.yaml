@@ -141,8 +141,8 @@ train:
   - 0
   - 1
   - 2
-  jobs: 2               # processes; the seeds of a process train as one batched graph (batch_seeds)
-  batch_seeds: true
+  jobs: 3               # processes, one training at a time each (3 seeds: one process each, the 2 cores shared)
+  batch_seeds: false     # true: the seeds of a process as one batched graph (the same bytes); measured here it costs 20-40 % more per seed in groups of 2-5 on this table (docs/results.md, "Time")
   epochs: 800
   batch_size: 256
   lr: 0.002
