@@ -232,8 +232,11 @@ imitate:
   command: u_prev         # the model's command sent: u_prev | u_t | ramp (docs/imitation.md: measured)
   command_gain: 1.0       # the model's command x this before it is sent; 1.0 = the paper's loop (a diagnosis knob, docs/imitation.md)
   refine: 3               # Gauss-Newton steps refining the model's command with its own forward model (cases.previous_only); 0 = the paper's loop (docs/imitation.md "The piano")
-  posture_prior: 5.0      # px^2 per deg^2: ... and asking it to end the sample near the babbled posture that saw the hand nearest the target (the training frames); 0 = none. Measured: babbling 0.54 -> 0.12 %, piano 1.2 -> 0.12 % (3 seeds)
+  posture_prior: 20.0     # px^2 per deg^2: ... and asking it to end the sample near the babbled posture recalled for the target (the training frames); 0 = none. Chosen on the validation windows with the memory holding none of their frames (5 / 10 / 20 / 50: 0.160 / 0.165 / 0.111 / 0.118 %, mean of 3 seeds; docs/imitation.md "The remembered posture, fitted")
   posture_neighbours: 30  # babbled frames nearest the target in v, of which the posture nearest the robot's
+  posture_fit: 12         # the recalled posture: a local linear fit q(v) through the 12 lowest-cost of those frames, at the target (0: the single frame); recall 1.44 -> 0.96 px per eye median on the validation frames
+  posture_ridge: 3.0      # the fit's ridge on its slope (scaled units: 10 deg, 4 px)
+  unpin: true             # lift before moving sideways: a hand stalled in contact below the target is aimed up first (loop.Unpin); every controller. The memory's pinned windows 9.2-9.5 / 5.5-6.0 % -> 0.13-0.20 / 0.08-0.22 %
   refine_start: inverse   # the refinement starts from the model's inverse command (inverse) or the remembered posture's (memory)
   refine_bound: speed     # each refined command cut at the arm's speed limit (speed) or the babbled command range (babbled): the babbled range cut the presses (piano 0.104 -> 0.232 %, seed 0) and did not stop the one divergent validation window (docs/imitation.md "The heard notes")
   hear_notes: true        # in a step where the demonstration strikes a note, the memory recalls only babbled postures that held that note down: 4 -> 11-12 of 12 notes (3 seeds)

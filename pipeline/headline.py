@@ -14,8 +14,9 @@ but the choice of cells. One cell has one name here and in the real-data study's
 - ``prediction_one_step``: the robot's own hand one step ahead, the model beside holding still
   and constant velocity; ``prediction_multi_step``: the mean over steps 1..H of the longest
   horizon scored; ``prediction_others.<agent>``: the other agents' hands one step ahead;
-- ``closed_loop.<target>``: the imitation loop in the simulator (the model's and the Cartesian
-  baseline's), not a reconstruction case;
+- ``closed_loop.<target>``: the imitation loop in the simulator (the model's, the Cartesian
+  baseline's and the model-free memory's: the babbled posture recalled for the target), not a
+  reconstruction case; the piano's key shares are the model's;
 - ``tracking``: the hand tracker's error (against the hand mesh's centroid when the file has it).
 
 Every value is an MSE% (lower is better) unless its key names its unit and direction
@@ -43,7 +44,8 @@ log = logging.getLogger(__name__)
 CELLS = [f"reconstruction_{tag}.{m}" for tag in ("complete", "partial") for m in MODALITIES] + [
     "forward_model", "inverse_model", "imitation"]  # the study's names (studies/icub2019/metrics.json)
 CLOSED_LOOP = (("babbling", "model", "babbling", "model"), ("babbling", "cartesian", "babbling", "cartesian"),
-               ("piano_human", "model", "piano", "model"))  # imitation.json's (target, controller) -> key
+               ("babbling", "memory", "babbling", "memory"), ("piano_human", "model", "piano", "model"),
+               ("piano_human", "memory", "piano", "memory"))  # imitation.json's (target, controller) -> key
 RECALL = "keys_recall_share_higher_better"
 PRECISION = "keys_precision_share_higher_better"  # of the notes played, the share demonstrated (null: none played)
 DIGITS = 4
@@ -149,7 +151,7 @@ def imitation(doc: dict, src) -> tuple[dict, dict]:
         out.setdefault(key, {})[name] = None if res is None else _r(res.get("mse_percent"))
         ranges.setdefault(key, {})[name] = _spread_at(doc, f"targets/{target}/{controller}/mse_percent")
         notes = (res or {}).get("notes")
-        if notes is not None:
+        if notes is not None and name == "model":  # the keys' shares are the model's
             out[key][RECALL] = _r(notes.get("recall"))
             ranges[key][RECALL] = _spread_at(doc, f"targets/{target}/{controller}/notes/recall")
             out[key][PRECISION] = _r(notes.get("precision"))

@@ -31,8 +31,10 @@ def prediction():
 
 
 def imitation():
-    return {"targets": {"babbling": {"model": {"mse_percent": 0.3}, "cartesian": {"mse_percent": 0.9}},
-                        "piano_human": {"model": {"mse_percent": 0.2, "notes": {"recall": 2 / 3, "precision": 0.8}}}}}
+    return {"targets": {"babbling": {"model": {"mse_percent": 0.3}, "cartesian": {"mse_percent": 0.9},
+                                     "memory": {"mse_percent": 0.25}},
+                        "piano_human": {"model": {"mse_percent": 0.2, "notes": {"recall": 2 / 3, "precision": 0.8}},
+                                        "memory": {"mse_percent": 0.1, "notes": {"recall": 1.0, "precision": 1.0}}}}}
 
 
 def tracking():
@@ -57,7 +59,8 @@ def test_headline_copies_the_cells():
     assert (got["prediction_others.piano_human.model"], got["prediction_others.free_motion.model"]) == (0.7, 0.9)
     assert (got["closed_loop.babbling.model"], got["closed_loop.babbling.cartesian"]) == (0.3, 0.9)
     assert got["closed_loop.piano.model"] == 0.2 and got["closed_loop.piano.keys_recall_share_higher_better"] == 0.6667
-    assert got["closed_loop.piano.keys_precision_share_higher_better"] == 0.8
+    assert got["closed_loop.piano.keys_precision_share_higher_better"] == 0.8  # the model's keys, not the memory's
+    assert (got["closed_loop.babbling.memory"], got["closed_loop.piano.memory"]) == (0.25, 0.1)  # the model-free reference
     assert (got["tracking.median_px_lower_better"], got["tracking.p95_px_lower_better"]) == (0.8, 2.1)
     assert got["tracking.lost_in_view_share_lower_better"] == 0.001
     assert got["protocol"] == "simulated test split, rows scored: all (800 rows)"

@@ -36,6 +36,11 @@ class ImitateConfig:
     # Gauss-Newton start, the model's inverse command or that posture's command
     posture_prior: float = 0.0
     posture_neighbours: int = 30  # babbled frames nearest the target in v, of which the nearest posture
+    # the recalled posture: the single babbled frame of lowest cost (0), or a local linear fit q(v)
+    # through the `posture_fit` frames of lowest cost, evaluated at the target (ridge on its slope)
+    posture_fit: int = 0
+    unpin: bool = False  # lift before moving sideways: a hand stalled in contact below the target is aimed up first (loop.Unpin)
+    posture_ridge: float = 1.0
     refine_start: str = "inverse"
     # the heard notes: in a step where the demonstration strikes a note, the memory recalls only
     # babbled postures that held that note down (touch on, the note sounding): the robot plays
@@ -75,11 +80,16 @@ def from_params(raw: dict, source: str = "params.yaml") -> ImitateConfig:
             "expected a number >= 0 (px^2 per deg^2; 0: no posture prior)", source)
     require(isinstance(cfg.posture_neighbours, int) and cfg.posture_neighbours >= 1, f"{SECTION}.posture_neighbours",
             "expected an integer >= 1 (babbled frames)", source)
+    require(isinstance(cfg.posture_fit, int) and not isinstance(cfg.posture_fit, bool) and 0 <= cfg.posture_fit <= cfg.posture_neighbours,
+            f"{SECTION}.posture_fit", "expected an integer from 0 (the nearest frame) to imitate.posture_neighbours", source)
+    require(isinstance(cfg.posture_ridge, (int, float)) and not isinstance(cfg.posture_ridge, bool) and cfg.posture_ridge >= 0,
+            f"{SECTION}.posture_ridge", "expected a number >= 0", source)
     require(cfg.refine_start in REFINE_STARTS, f"{SECTION}.refine_start", f"expected one of {list(REFINE_STARTS)}",
             source)
     require(cfg.refine >= 1 or (cfg.posture_prior == 0 and cfg.refine_start == "inverse"), f"{SECTION}.posture_prior",
             "a posture prior or refine_start: memory acts in the refinement: set imitate.refine >= 1", source)
     require(isinstance(cfg.hear_notes, bool), f"{SECTION}.hear_notes", "expected true or false", source)
+    require(isinstance(cfg.unpin, bool), f"{SECTION}.unpin", "expected true or false", source)
     require(not cfg.hear_notes or cfg.posture_prior > 0 or cfg.refine_start == "memory", f"{SECTION}.hear_notes",
             "the heard notes act through the posture memory: set imitate.posture_prior > 0 (or refine_start: memory)",
             source)

@@ -84,6 +84,7 @@ def score(runs, half_range) -> dict:
     out["clipped_controls"] = int(sum(run.clipped for run in runs))
     speed = int(sum(run.clipped_speed for run in runs))
     out["clipped_by"] = {"speed_limit": speed, "joint_box": out["clipped_controls"] - speed}  # updates
+    out["lifted_steps"] = int(sum(run.lifted for run in runs))  # steps aimed above a stalled hand (imitate.unpin)
     return out
 
 
@@ -189,7 +190,8 @@ def rig(args, s: Setup, inp: Inputs) -> Rig:
     fwd, note = forward_case(prm, cfg.refine), int((prm.raw.get("dataset") or {}).get("highest_note", 76))
     period = 1.0 / s.babble.sample_rate
     memory = PostureMemory(inp.pool[frames_table.columns("q")].to_numpy(float), inp.pool[T.V].to_numpy(float),
-                           cfg.posture_neighbours, held_notes(inp.pool) if cfg.hear_notes else None)
+                           cfg.posture_neighbours, held_notes(inp.pool) if cfg.hear_notes else None,
+                           fit=cfg.posture_fit, ridge=cfg.posture_ridge)
     if cfg.hear_notes and inp.piano is not None:
         never = sorted(set(inp.piano.notes) - set(memory.notes))
         if never:

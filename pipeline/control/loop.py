@@ -70,7 +70,7 @@ class PostureMemory:
     Q_SCALE = 10.0  # deg
     V_SCALE = 4.0  # px
 
-    def __init__(self, q_deg, v_px, neighbours: int = 30, pressed=None):
+    def __init__(self, q_deg, v_px, neighbours: int = 30, pressed=None, fit: int = 0, ridge: float = 1.0):
         from scipy.spatial import cKDTree
 
         q, v = np.asarray(q_deg, float), np.asarray(v_px, float)
@@ -80,31 +80,49 @@ class PostureMemory:
                              f"got {q.shape} and {v.shape} with {int(ok.sum())} complete rows")
         if pressed is not None and np.shape(pressed) != (len(q),):
             raise ValueError(f"a posture memory's pressed notes need one per frame: {np.shape(pressed)} for {len(q)} frames")
+        if int(fit) < 0 or float(ridge) < 0:
+            raise ValueError(f"a posture memory's fit needs fit >= 0 frames and ridge >= 0, got {fit} and {ridge}")
         self.q, self.v = q[ok], v[ok]
         self.k = max(1, min(int(neighbours), len(self.q)))
+        # fit > 1: the recalled posture is a local linear fit q(v) through the `fit` candidates of
+        # lowest cost, evaluated at the target (ridge on the slope, in the scaled units); 0 or 1:
+        # the single frame of lowest cost
+        self.fit, self.ridge = int(fit), float(ridge)
         self.tree = cKDTree(self.v)
-        self.by_note: dict[int, tuple] = {}  # note -> (its frames' q, their tree, k)
+        self.by_note: dict[int, tuple] = {}  # note -> (its frames' q, their v, their tree, k)
         if pressed is not None:
             held = np.asarray(pressed, np.int64)[ok]
             for n in sorted(set(held[held >= 0].tolist())):
                 sel = held == n
-                self.by_note[int(n)] = (self.q[sel], cKDTree(self.v[sel]), max(1, min(self.k, int(sel.sum()))))
+                self.by_note[int(n)] = (self.q[sel], self.v[sel], cKDTree(self.v[sel]),
+                                        max(1, min(self.k, int(sel.sum()))))
 
     @property
     def notes(self) -> list[int]:
         return list(self.by_note)
 
     def recall(self, q_now, v_target, note: int = -1) -> np.ndarray:
-        qs, tree, k = self.q, self.tree, self.k
+        qs, vs, tree, k = self.q, self.v, self.tree, self.k
         if note >= 0:
             if note not in self.by_note:
                 raise KeyError(f"MIDI note {note}: the babbling never held it down (held: {self.notes})")
-            qs, tree, k = self.by_note[note]
-        d, i = tree.query(np.asarray(v_target, float), k=k)
+            qs, vs, tree, k = self.by_note[note]
+        v_target = np.asarray(v_target, float)
+        d, i = tree.query(v_target, k=k)
         d, i = np.atleast_1d(d), np.atleast_1d(i)
         cand = qs[i]
         cost = np.sum(((cand - np.asarray(q_now, float)) / self.Q_SCALE) ** 2, axis=1) + (d / self.V_SCALE) ** 2
-        return cand[int(np.argmin(cost))]
+        if self.fit <= 1 or len(cand) < 2:
+            return cand[int(np.argmin(cost))]
+        # the local linear fit: q = a + B (v - v_target) through the lowest-cost candidates
+        # (the robot's branch, near the target), a the recalled posture: it interpolates between
+        # babbled frames and averages their tracking noise
+        sel = np.argsort(cost)[:self.fit]
+        x = np.hstack([np.ones((len(sel), 1)), (vs[i[sel]] - v_target) / self.V_SCALE])
+        y = cand[sel] / self.Q_SCALE
+        reg = self.ridge * np.diag([0.0] + [1.0] * (x.shape[1] - 1))
+        beta = np.linalg.solve(x.T @ x + reg + 1e-9 * np.eye(x.shape[1]), x.T @ y)
+        return beta[0] * self.Q_SCALE
 
 
 class MemoryController:
@@ -271,6 +289,48 @@ class Run:
     stopped: str | None = None  # why the run stopped early, if it did
     clipped: int = 0  # control updates saturated
     clipped_speed: int = 0  # ... of which by the speed limit (the rest by the joint box)
+    lifted: int = 0  # steps aimed above a stalled hand (imitate.unpin), not at the target
+
+
+class Unpin:
+    """Lift before moving sideways (``imitate.unpin``): the loop's reflex for a hand pinned in
+    contact. A joint is stalled when its command over the last sample asked more than
+    ``STALL_DEG`` and it moved less than ``STALL_SHARE`` of that, while the skin touched: the
+    hand is pressed against something (measured: against a key's side wall, under its top, at
+    45-48 N, while the shoulder roll asked 8-14 deg a sample). If the hand is then lower in the
+    images than the target (image y, mean of the eyes, by more than ``BELOW_PX``), the loop aims
+    the controller at the hand's own x and the target's y, at least ``LIFT_PX`` above the hand,
+    until the hand is free (the skin no longer touches), as high as the target, or ``MAX_STEPS``
+    steps have passed: the arm clears what holds it before it goes on. Uses only what the robot senses (encoders, skin, its tracked
+    hand), not its kinematics; the step is still scored against the target."""
+
+    STALL_DEG = 2.0
+    STALL_SHARE = 0.3
+    BELOW_PX = 2.0
+    LIFT_PX = 6.0
+    MAX_STEPS = 10
+
+    def __init__(self):
+        self.left = 0  # lift steps left
+
+    @classmethod
+    def stalled(cls, asked_deg: np.ndarray, moved_deg: np.ndarray, touching: bool) -> bool:
+        asked, moved = np.abs(np.asarray(asked_deg, float)), np.abs(np.asarray(moved_deg, float))
+        return bool(touching and np.any((asked > cls.STALL_DEG) & (moved < cls.STALL_SHARE * asked)))
+
+    def aim(self, v_now: np.ndarray, v_target: np.ndarray, stalled: bool, touching: bool = True) -> np.ndarray | None:
+        """The lifted aim for this step, or None (aim at the target): lifting ends once the hand
+        is free (no touch), as high as the target, or after MAX_STEPS."""
+        below = float(np.mean(v_now[1::2] - v_target[1::2]))
+        if stalled and below > self.BELOW_PX:
+            self.left = self.MAX_STEPS
+        if self.left <= 0 or below <= 0.0 or not touching:
+            self.left = 0
+            return None
+        self.left -= 1
+        aim = np.asarray(v_now, float).copy()
+        aim[1::2] = np.minimum(v_target[1::2], v_now[1::2] - self.LIFT_PX)
+        return aim
 
 
 def hold(c, q):
@@ -305,20 +365,28 @@ def run_target(plant: Plant, controller, target, cfg, progress=None, reach=None,
         out.stopped = "own hand not seen in the first images"
         return out
     in_a_row = 0
+    unpin, stalled, touching = (Unpin() if getattr(cfg, "unpin", False) else None), False, False
+    period = plant.controls * plant.dt_control
     for k in range(1, len(target.v)):
         vt = target.v[k]
         if hasattr(controller, "hear"):
             controller.hear(-1 if target.heard is None else int(target.heard[k]))
         reason = check_target(vt, cfg, reach)
         if reason is None:
-            profile, reason, _ = controller.plan(obs, vt, seen)
+            aim = None if unpin is None else unpin.aim(seen, vt, stalled, touching)
+            out.lifted += aim is not None
+            profile, reason, _ = controller.plan(obs, vt if aim is None else aim, seen)
         if reason is not None:
             profile = hold
             in_a_row += 1
         else:
             in_a_row = 0
+        q_before = obs.q
         u, midi = plant.act(profile)
         obs = plant.observe()
+        if unpin is not None:
+            touching = plant.touching()
+            stalled = Unpin.stalled(u * period, obs.q - q_before, touching)
         seen = np.where(np.isfinite(obs.v), obs.v, seen)
         status = f"skipped:{reason}" if reason else ("lost" if obs.any_lost else "ok")
         out.rows.append({"step": k, "time": obs.time, "target": vt.copy(), "v": obs.v.copy(),

@@ -128,6 +128,10 @@ class Plant:
         sounding = [n for n, on in zip(s.piano.notes, s.piano.sounding) if on]
         return bool(s.skin.read()["touch"]), (max(sounding) / highest_note if sounding else -1.0)
 
+    def touching(self) -> bool:
+        """The skin's binary touch now."""
+        return bool(self.scene.skin.read()["touch"])
+
     def close(self) -> None:
         self.view.close()
         self.scene.close()

@@ -42,7 +42,7 @@ CONTROLLERS = {
     "model": ((44, 160, 44), "model (MVAE loop)"),
     "cartesian": ((230, 171, 2), "Cartesian (end-effector)"),
     "cartesian_hand_centre": ((148, 103, 189), "oracle: Cartesian on the hand centre"),
-    "memory": ((23, 190, 207), "memory: the babbled posture nearest the target (no model)"),
+    "memory": ((23, 190, 207), "memory: the babbled posture recalled for the target (no model)"),
 }
 OTHER_CONTROLLER = (140, 86, 75)  # any other controller: its own name, in brown
 REFERENCES = ("cartesian_hand_centre",)  # drawn dashed: a reference, not a contender

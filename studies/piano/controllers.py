@@ -29,14 +29,21 @@ a = ap.parse_args()
 args = SimpleNamespace(params=a.params, model=a.model, normalisation=f"{a.root}/normalisation.json",
                        frames=f"{a.root}/frames.parquet", test=f"{a.root}/test.parquet",
                        others=f"{a.root}/others/piano_human.parquet", metrics=None, out_dir=None)
-s = I.configure(args); inp = I.load(args, s); r = I.rig(args, s, inp)
+s = I.configure(args); inp = I.load(args, s)
 if a.split == "validation":
+    # the validation windows, held out from the posture memory too (the stage's pool holds every
+    # frame outside the test split, so the validation frames would be remembered)
+    import dataclasses
     from pipeline.control import targets as TG
     from pipeline.dataset.tables import read_complete
     from pipeline.dataset import frames as FT
     frames, _ = FT.read(args.frames)
     _, vs, _ = read_complete(f"{a.root}/validation.parquet")
-    inp.babbling[:] = TG.babbling(frames, np.asarray(vs, np.int64), s.cfg.segment_steps, s.cfg.segments, s.cfg.seed, "validation")
+    vs = np.asarray(vs, np.int64)
+    inp.babbling[:] = TG.babbling(frames, vs, s.cfg.segment_steps, s.cfg.segments, s.cfg.seed, "validation")
+    smp = inp.pool["sample"].to_numpy(np.int64)
+    inp = dataclasses.replace(inp, pool=inp.pool[~np.isin(smp, vs) & ~np.isin(smp, vs - 1)])
+r = I.rig(args, s, inp)
 half = inp.norm.half_range[layout.BLOCKS["v_t"].slice]
 ctrls = dict(r.controllers)
 t = time.perf_counter()

@@ -340,6 +340,67 @@ def test_the_posture_memory_recalls_the_babbled_posture_on_the_robots_branch():
         PostureMemory(q, v[:, :2])
 
 
+def test_the_posture_memorys_local_fit_interpolates_between_babbled_frames():
+    """imitate.posture_fit: on frames whose posture is an affine map of what the eyes saw, the
+    local linear fit through the lowest-cost frames recalls the posture of a target between
+    them (the nearest frame is off by the frames' spacing), the fit on the robot's branch when
+    two branches saw the same v; with pressed notes it fits that note's frames; a negative fit
+    or ridge is named."""
+    from pipeline.control.loop import PostureMemory
+    rng = np.random.default_rng(0)
+    a = np.array([[0.5, 0.1, 0.2, 0.0], [0.0, -0.4, 0.1, 0.3], [0.2, 0.0, 0.3, -0.1], [-0.1, 0.2, 0.0, 0.4]])
+    v = rng.uniform(100, 140, (400, 4))
+    q = (v - 120) @ a.T + np.array([-30.0, 30, 0, 50])
+    other = q + np.array([0.0, 0.0, 40.0, 0.0])  # the other branch: the same v, another posture
+    qs, vs = np.vstack([q, other]), np.vstack([v, v])
+    target = np.array([121.3, 118.7, 124.2, 119.1])
+    truth = (target - 120) @ a.T + np.array([-30.0, 30, 0, 50])
+    near = PostureMemory(qs, vs, neighbours=30).recall(truth + 0.5, target)
+    fit = PostureMemory(qs, vs, neighbours=30, fit=12, ridge=0.0).recall(truth + 0.5, target)
+    assert np.abs(fit - truth).max() < 1e-6 < 0.1 < np.abs(near - truth).max(), (fit, near, truth)
+    fit_other = PostureMemory(qs, vs, neighbours=60, fit=12, ridge=0.0).recall(truth + [0, 0, 40, 0], target)
+    assert np.abs(fit_other - truth - [0, 0, 40, 0]).max() < 1e-6
+    pressed = np.where(np.arange(len(qs)) % 2 == 0, 60, -1)
+    held = PostureMemory(qs, vs, neighbours=30, pressed=pressed, fit=12, ridge=0.0).recall(truth, target, 60)
+    assert np.abs(held - truth).max() < 1e-6
+    shrunk = PostureMemory(qs, vs, neighbours=30, fit=12, ridge=1e6).recall(truth, target)
+    assert np.abs(shrunk - truth).max() > 1e-3  # a slope held at zero: the mean of the fitted frames
+    for bad in ({"fit": -1}, {"ridge": -0.5}):
+        with pytest.raises(ValueError, match="fit >= 0 frames and ridge >= 0"):
+            PostureMemory(qs, vs, **bad)
+
+
+def test_a_hand_stalled_in_contact_below_the_target_is_lifted_before_it_goes_on():
+    """imitate.unpin (loop.Unpin): a joint that asked more than 2 deg in a sample and moved less
+    than 30 % of it, while touching, is a stall; not touching, a small command or a joint that
+    moved is none. A stalled hand lower than the target is aimed at its own x and the target's y
+    (at least 6 px above itself) until it is free (no touch), as high as the target or 10 steps
+    have passed; a
+    stalled hand above the target (a key pressed to the bottom) is aimed at the target."""
+    from pipeline.control.loop import Unpin
+    assert Unpin.stalled([0, 10, 0, 0], [0.1, 0.5, 0, 0], True)
+    assert not Unpin.stalled([0, 10, 0, 0], [0.1, 0.5, 0, 0], False)
+    assert not Unpin.stalled([0, 1.5, 0, 0], [0, 0, 0, 0], True)
+    assert not Unpin.stalled([0, 10, 0, 0], [0, 5, 0, 0], True)
+    target = np.array([120.0, 140, 110, 142])
+    hand = np.array([100.0, 155, 95, 157])
+    un = Unpin()
+    assert un.aim(hand, target, stalled=False) is None
+    aim = un.aim(hand, target, stalled=True)
+    assert np.allclose(aim, [100, 140, 95, 142])
+    near = np.array([100.0, 144, 95, 146])
+    assert np.allclose(un.aim(near, target, stalled=False), [100, 138, 95, 140])  # still lifting: 6 px above the hand
+    assert un.aim(np.array([100.0, 139, 95, 141]), target, stalled=False) is None  # as high as the target: go on
+    un = Unpin()
+    assert un.aim(hand, target, stalled=True) is not None
+    assert un.aim(hand, target, stalled=False, touching=False) is None  # free of the contact: go on
+    un = Unpin()
+    aims = [un.aim(hand, target, stalled=(i == 0)) for i in range(Unpin.MAX_STEPS + 2)]
+    assert all(a is not None for a in aims[:Unpin.MAX_STEPS]) and aims[Unpin.MAX_STEPS] is None
+    pressed = np.array([120.0, 141, 110, 143])  # at the target's height, stalled on the key bed
+    assert Unpin().aim(pressed, np.array([120.0, 145, 110, 147]), stalled=True) is None
+
+
 def test_the_posture_prior_pulls_the_refined_command_towards_the_remembered_posture(plant, small_model):
     """imitate.posture_prior: with the same forward model and target, the refined command ends
     the sample nearer the remembered posture the larger the prior, and refine_start memory
@@ -382,7 +443,11 @@ def test_the_posture_prior_pulls_the_refined_command_towards_the_remembered_post
 
 @pytest.mark.parametrize("bad, key", [({"posture_prior": -1}, "posture_prior"), ({"posture_prior": 2.0}, "posture_prior"),
                                       ({"refine": 3, "refine_start": "oracle"}, "refine_start"),
-                                      ({"refine": 3, "posture_neighbours": 0}, "posture_neighbours")])
+                                      ({"refine": 3, "posture_neighbours": 0}, "posture_neighbours"),
+                                      ({"refine": 3, "posture_fit": 31}, "posture_fit"),
+                                      ({"refine": 3, "posture_fit": 2.5}, "posture_fit"),
+                                      ({"refine": 3, "posture_ridge": -1}, "posture_ridge"),
+                                      ({"unpin": "yes"}, "unpin")])
 def test_a_bad_posture_prior_is_a_param_error_naming_it(bad, key):
     from pipeline.control.config import from_params
     with pytest.raises(ParamError, match=f"imitate.{key}"):
