@@ -5,7 +5,8 @@ with its spread. ``spread`` summarises a list of per-seed values; ``combine`` tu
 metrics documents of one structure into one document of the same structure whose numbers are
 the medians (so that every reader of a one-seed document reads the median unchanged), plus
 the spread of every number; ``verdict`` compares per-seed values with a reference and says
-"below" or "above" only when every seed agrees, else "inside the spread".
+"below" or "above" only when every seed agrees, else "inside the spread". ``of_split`` and ``checked`` tie a folder's checkpoints to the seeds the
+params say were trained there.
 """
 
 from __future__ import annotations
@@ -18,6 +19,42 @@ import numpy as np
 MIN_FOR_QUARTILES = 5  # quartiles of fewer values say little: min-max only below this
 
 BELOW, ABOVE, INSIDE = "below", "above", "inside the spread"
+
+
+def of_split(prm, split: str | None = None) -> list[int]:
+    """The seeds trained on a split (as the train stage's ``split_jobs`` trains them): every one
+    of train.seeds on the main data and on a ``test`` split, the first
+    ``data.validation.seeds_per_fold`` on a validation fold."""
+    if split is None or split == "test" or prm.data is None:
+        return list(prm.train.seeds)
+    return list(prm.train.seeds[:prm.data.validation.seeds_per_fold])
+
+
+def checked(paths: list, where, seeds, source: str = "params.yaml") -> list:
+    """``paths`` (a folder's checkpoints, ``models.checkpoints``) restricted to, and required to
+    be, ``seed_<n>.pt`` for each of ``seeds``, in that order. A seed without its checkpoint, or
+    a checkpoint of a seed not listed, is a DataError naming the folder, the seeds and
+    train.seeds of ``source``: no median is taken over another set of seeds than the params
+    name. A single checkpoint file (not a folder) is returned as it is."""
+    from pathlib import Path
+
+    from pipeline.errors import DataError
+
+    where = Path(where)
+    if not where.is_dir():
+        return list(paths)
+    names = {Path(p).name for p in paths}
+    want = [f"seed_{int(n)}.pt" for n in seeds]
+    missing = [int(n) for n, w in zip(seeds, want) if w not in names]
+    if missing:
+        raise DataError(where, f"no checkpoint for seed(s) {missing} of the seeds {list(seeds)} that train.seeds in "
+                               f"{source} trains here (found: {sorted(names)}): train them (dvc repro) or list only "
+                               "the seeds trained")
+    extra = sorted(names - set(want))
+    if extra:
+        raise DataError(where, f"checkpoint(s) {extra} are not of the seeds {list(seeds)} that train.seeds in {source} "
+                               "trains here: remove them, or list their seeds in train.seeds")
+    return [where / w for w in want]
 
 
 def _number(x) -> bool:

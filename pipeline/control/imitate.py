@@ -97,6 +97,7 @@ class Setup:
     babble: object  # the `babble:` section (rates, scene)
     track: object  # the `track:` section (the tracker in the loop)
     case: object  # cases.imitation: the control loop's input mask
+    seeds: tuple = ()  # train.seeds: the checkpoints a models folder must hold
 
 
 @dataclass
@@ -147,7 +148,7 @@ def configure(args) -> Setup:
     log.info("imitate params %s; seed %d", dataclasses.asdict(cfg), cfg.seed)
     torch.set_num_threads(1)
     torch.manual_seed(cfg.seed)
-    return Setup(prm.source, cfg, babble, track, case)
+    return Setup(prm.source, cfg, babble, track, case, tuple(S.of_split(prm)))
 
 
 def load(args, s: Setup) -> Inputs:
@@ -408,6 +409,8 @@ def run(args) -> int:
     s = configure(args)
     cfg = s.cfg
     paths = checkpoints(args.model)
+    if s.seeds:
+        paths = S.checked(paths, args.model, s.seeds, s.source)
     inp = load(argparse.Namespace(**{**vars(args), "model": str(paths[0])}), s)  # checks every input once, here
     half_range = inp.norm.half_range[layout.BLOCKS["v_t"].slice]
     keys = []

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import params as P
+from pipeline import params as P, seeds as S
 from pipeline.dataset import tables
 from pipeline import layout
 from pipeline.paper import TABLE3_UNITS as U
@@ -224,7 +224,7 @@ def split_result(args, prm, norm) -> dict:
     for name in names:
         test_path = root / name / "test.parquet"
         rows, row_numbers, meta = tables.read_complete(test_path)
-        paths = checkpoints(Path(args.models) / name)
+        paths = S.checked(checkpoints(Path(args.models) / name), Path(args.models) / name, S.of_split(prm, name), prm.source)
         ckpts += [str(p) for p in paths]
         sets = {"all": np.arange(len(rows))}
         seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
@@ -250,7 +250,7 @@ def split_result(args, prm, norm) -> dict:
 def single_result(args, prm, norm, test_path, models) -> dict:
     rows, row_numbers, meta = tables.read_complete(test_path)
     sets = row_sets(rows, meta, prm.evaluate.window)
-    paths = checkpoints(models)
+    paths = S.checked(checkpoints(models), models, S.of_split(prm), prm.source)
     seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
     described = {k: v for k, v in meta.items() if k != "features"}  # the table's schema is the table's, not a score's
     result = {"test": {"path": str(test_path), **described}, "seeds": seeds, "checkpoints": [str(p) for p in paths],

@@ -341,7 +341,7 @@ def run(args) -> int:
     prm = P.load(args.params, check_model_params)
     cfg = config_from(prm)
     torch.manual_seed(0)
-    paths = checkpoints(args.model)
+    paths = S.checked(checkpoints(args.model), args.model, S.of_split(prm), prm.source)
     log.info("predict params: %s; %d checkpoint(s) of %s", cfg, len(paths), args.model)
     if cfg.calibrate and not args.train:
         P.require(False, f"{SECTION}.calibrate", "is true: give the training table (--train) to fit the std's "

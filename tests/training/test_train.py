@@ -90,7 +90,7 @@ def test_the_study_stages_end_to_end_on_a_test_file(tmp_path):
     assert h["cells"]["inverse_model"] == pytest.approx(result["scores"]["rows_100_149"]["summary"]["inverse_model"]["median"], abs=1e-4)
 
 
-def test_the_study_stages_end_to_end_on_validation_folds(tmp_path):
+def test_the_study_stages_end_to_end_on_validation_folds(tmp_path, capsys):
     rows = synthetic_rows(200)
     shuffled = rows[np.random.default_rng(0).permutation(200)]
     params = small_params(tmp_path, write_mat(tmp_path / "train.mat", paired_mat(shuffled)), folds=3,
@@ -113,6 +113,21 @@ def test_the_study_stages_end_to_end_on_validation_folds(tmp_path):
     assert result["scores"]["validation"]["summary"][cell]["n"] == 3
     assert "prediction" in result and "Validation: 3 folds by fragments" in (tmp_path / "t.md").read_text()
     assert json.loads((tmp_path / "h.json").read_text())["protocol"] == "3 folds by fragments"
+    # a fold without the checkpoint of a seed its params name, or with one of a seed they do not:
+    # an error naming the folder, the seed and train.seeds, no traceback, no metrics written
+    import shutil
+    capsys.readouterr()
+    shutil.move(m / "fold_1" / "seed_0.pt", tmp_path / "kept.pt")
+    shutil.copy(m / "fold_0" / "seed_0.pt", m / "fold_1" / "seed_7.pt")
+    again = ["evaluate", "--params", str(params), "--splits", str(d / "splits"), "--models", str(m),
+             "--metrics", str(tmp_path / "m2.json"), "--table", str(tmp_path / "t2.md")]
+    assert main(again) == 2
+    err = capsys.readouterr().err
+    assert "fold_1" in err and "seed(s) [0]" in err and "train.seeds" in err and "Traceback" not in err
+    shutil.move(tmp_path / "kept.pt", m / "fold_1" / "seed_0.pt")
+    assert main(again) == 2
+    err = capsys.readouterr().err
+    assert "seed_7.pt" in err and "not of the seeds [0] that train.seeds" in err and not (tmp_path / "m2.json").exists()
 
 
 def test_evaluate_reports_physical_units(tmp_path):
