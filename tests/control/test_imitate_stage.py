@@ -55,6 +55,7 @@ def inputs(tmp_path_factory, babbled, small_model):
     observed_table(d / "piano_human.parquet", demo, [{"time": 1.0, "note": 64, "velocity": 80}])
     prm = yaml.safe_load((ROOT / "params.yaml").read_text())
     prm["imitate"].update({"segments": 2, "segment_steps": 5, "compare_commands": True, "jobs": 1})
+    prm["train"]["seeds"] = [0, 1]  # the checkpoints of models/
     (d / "params.yaml").write_text(yaml.safe_dump(prm, sort_keys=False))
     return d
 
@@ -198,4 +199,20 @@ def test_a_demonstrated_note_the_babbling_never_pressed_is_an_error_naming_it(in
                             "--metrics": out / "m.json", "--out-dir": out})) == 2
     err = capsys.readouterr().err
     assert "piano_human.parquet" in err and "64" in err and "frames_no_press.parquet" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_a_models_folder_without_a_listed_seed_is_an_error_naming_it(inputs, tmp_path, capsys):
+    """train.seeds [0, 1] and a models folder holding seed_0.pt only: the stage stops before any
+    run, naming the folder, the missing seed and train.seeds; nothing written."""
+    import shutil
+
+    d = inputs
+    models = tmp_path / "models"
+    models.mkdir()
+    shutil.copy(d / "models" / "seed_0.pt", models / "seed_0.pt")
+    out = tmp_path / "out"
+    assert main(_args(d, **{"--model": models, "--metrics": out / "m.json", "--out-dir": out})) == 2
+    err = capsys.readouterr().err
+    assert str(models) in err and "seed(s) [1]" in err and "train.seeds" in err and "Traceback" not in err
     assert not out.exists()
