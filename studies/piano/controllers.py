@@ -25,6 +25,7 @@ ap.add_argument("--babbling", action="store_true")
 ap.add_argument("--stream", default="0")
 ap.add_argument("--split", default="test")
 ap.add_argument("--piano", type=int, default=1)
+ap.add_argument("--memory-share", type=float, default=1.0, help="remember only this share of the pool's frames (every k-th)")
 a = ap.parse_args()
 args = SimpleNamespace(params=a.params, model=a.model, normalisation=f"{a.root}/normalisation.json",
                        frames=f"{a.root}/frames.parquet", test=f"{a.root}/test.parquet",
@@ -43,6 +44,10 @@ if a.split == "validation":
     inp.babbling[:] = TG.babbling(frames, vs, s.cfg.segment_steps, s.cfg.segments, s.cfg.seed, "validation")
     smp = inp.pool["sample"].to_numpy(np.int64)
     inp = dataclasses.replace(inp, pool=inp.pool[~np.isin(smp, vs) & ~np.isin(smp, vs - 1)])
+if a.memory_share < 1.0:
+    import dataclasses
+    keep = np.arange(len(inp.pool)) % int(round(1 / a.memory_share)) == 0
+    inp = dataclasses.replace(inp, pool=inp.pool[keep])
 r = I.rig(args, s, inp)
 half = inp.norm.half_range[layout.BLOCKS["v_t"].slice]
 ctrls = dict(r.controllers)
