@@ -5,8 +5,8 @@ with its spread. ``spread`` summarises a list of per-seed values; ``combine`` tu
 metrics documents of one structure into one document of the same structure whose numbers are
 the medians (so that every reader of a one-seed document reads the median unchanged), plus
 the spread of every number; ``verdict`` compares per-seed values with a reference and says
-"below" or "above" only when every seed agrees, else "inside the spread". ``of_split`` and ``checked`` tie a folder's checkpoints to the seeds the
-params say were trained there.
+"below" or "above" only when every seed agrees, else "inside the spread". ``of_split`` and
+``checked`` tie a folder's checkpoints to the seeds the params say were trained there.
 """
 
 from __future__ import annotations

@@ -97,7 +97,7 @@ class Setup:
     babble: object  # the `babble:` section (rates, scene)
     track: object  # the `track:` section (the tracker in the loop)
     case: object  # cases.imitation: the control loop's input mask
-    seeds: tuple = ()  # train.seeds: the checkpoints a models folder must hold
+    seeds: tuple  # the seeds train.seeds trains: the checkpoints a models folder must hold
 
 
 @dataclass
@@ -408,9 +408,7 @@ def run(args) -> int:
     t_start = time.perf_counter()
     s = configure(args)
     cfg = s.cfg
-    paths = checkpoints(args.model)
-    if s.seeds:
-        paths = S.checked(paths, args.model, s.seeds, s.source)
+    paths = S.checked(checkpoints(args.model), args.model, s.seeds, s.source)
     inp = load(argparse.Namespace(**{**vars(args), "model": str(paths[0])}), s)  # checks every input once, here
     half_range = inp.norm.half_range[layout.BLOCKS["v_t"].slice]
     keys = []

@@ -301,8 +301,9 @@ class Unpin:
     images than the target (image y, mean of the eyes, by more than ``BELOW_PX``), the loop aims
     the controller at the hand's own x and the target's y, at least ``LIFT_PX`` above the hand,
     until the hand is free (the skin no longer touches), as high as the target, or ``MAX_STEPS``
-    steps have passed: the arm clears what holds it before it goes on. Uses only what the robot senses (encoders, skin, its tracked
-    hand), not its kinematics; the step is still scored against the target."""
+    steps have passed: the arm clears what holds it before it goes on. Uses only what the robot
+    senses (encoders, skin, its tracked hand), not its kinematics; the step is still scored
+    against the target."""
 
     STALL_DEG = 2.0
     STALL_SHARE = 0.3

@@ -224,7 +224,8 @@ def split_result(args, prm, norm) -> dict:
     for name in names:
         test_path = root / name / "test.parquet"
         rows, row_numbers, meta = tables.read_complete(test_path)
-        paths = S.checked(checkpoints(Path(args.models) / name), Path(args.models) / name, S.of_split(prm, name), prm.source)
+        where = Path(args.models) / name
+        paths = S.checked(checkpoints(where), where, S.of_split(prm, name), prm.source)
         ckpts += [str(p) for p in paths]
         sets = {"all": np.arange(len(rows))}
         seeds, per_seed, units = score_checkpoints(paths, rows, sets, prm.case_masks, norm)
